@@ -1,0 +1,1 @@
+"""Entry points that use msenv's public API: demos, training, evaluation, heuristics."""

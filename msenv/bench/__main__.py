@@ -1,0 +1,3 @@
+from msenv.bench.cli import main
+
+main()

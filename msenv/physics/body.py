@@ -1,0 +1,241 @@
+"""Topology of a mass-spring body: particles, typed springs, hexahedral cells and outer faces."""
+
+from __future__ import annotations
+
+import enum
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["SpringType", "Body"]
+
+
+class SpringType(enum.IntEnum):
+    """The seed's three spring types, each with its own spring constant."""
+
+    REGULAR = 0
+    """an edge of a cell"""
+    FACE = 1
+    """a diagonal of a cell face"""
+    DIAGONAL = 2
+    """a body diagonal through the inside of a cell"""
+
+
+# Corner c of a unit cell sits at offset (c & 1, (c >> 1) & 1, (c >> 2) & 1).
+_CORNER_OFFSETS = np.array([[(c >> a) & 1 for a in range(3)] for c in range(8)], dtype=np.int64)
+
+# Corner pairs of a cell, by how many coordinates differ: 1 -> edge, 2 -> face diagonal, 3 -> body
+# diagonal; that gives 12 + 12 + 4 springs per cell.
+_CELL_SPRINGS = np.array(
+    [(a, b) for a, b in itertools.combinations(range(8), 2)], dtype=np.int64
+)
+_CELL_SPRING_TYPES = np.array(
+    [int((_CORNER_OFFSETS[a] != _CORNER_OFFSETS[b]).sum()) - 1 for a, b in _CELL_SPRINGS],
+    dtype=np.int64,
+)
+
+# The six tetrahedra around the 0-7 diagonal of a cell, one per order of walking the three axes;
+# their signed volumes, times the parity of the walk, add up to the cell's volume.
+_CELL_TETS = []
+_CELL_TET_SIGNS = []
+for _perm in itertools.permutations(range(3)):
+    _c1 = 1 << _perm[0]
+    _c2 = _c1 | (1 << _perm[1])
+    _CELL_TETS.append((0, _c1, _c2, 7))
+    _inversions = sum(1 for a, b in itertools.combinations(_perm, 2) if a > b)
+    _CELL_TET_SIGNS.append(1.0 if _inversions % 2 == 0 else -1.0)
+CELL_TETS = np.array(_CELL_TETS, dtype=np.int64)
+"""(6, 4) corner indices of the tetrahedra that tile a hexahedral cell"""
+CELL_TET_SIGNS = np.array(_CELL_TET_SIGNS)
+"""(6,) orientation sign of each tetrahedron in CELL_TETS"""
+
+# The four corners of each face of a cell, walked around the face: (axis, side) -> corners.
+_FACE_DIRECTIONS = [(axis, side) for axis in range(3) for side in (0, 1)]
+
+
+def _cell_face_corners(axis: int, side: int) -> list[int]:
+    """Corner indices of the cell face normal to `axis` at `side`, in order around the face."""
+    u, w = [a for a in range(3) if a != axis]
+    walk = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    return [(side << axis) | (du << u) | (dw << w) for du, dw in walk]
+
+
+def cell_volumes(positions: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Signed volumes of hexahedral cells.
+
+    positions: (..., N, 3) particle positions in m; cells: (C, 8) corner indices.
+    Returns (..., C) volumes in m^3; negative when a cell is turned inside out.
+    """
+    corners = positions[..., cells, :]  # (..., C, 8, 3)
+    tets = corners[..., CELL_TETS, :]  # (..., C, 6, 4, 3)
+    edges = tets[..., 1:, :] - tets[..., :1, :]  # (..., C, 6, 3, 3)
+    dets = np.linalg.det(edges)  # (..., C, 6)
+    return (dets * CELL_TET_SIGNS).sum(axis=-1) / 6.0
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A mass-spring body: particle rest positions, springs with types, and its cells.
+
+    Arguments:
+        positions: (N, 3) rest positions of the particles in m (y is up).
+        springs: (S, 2) particle indices joined by each spring.
+        spring_types: (S,) a `SpringType` per spring.
+        cells: (C, 8) corner particle indices of hexahedral cells (corner c at offset
+            (c & 1, c >> 1 & 1, c >> 2 & 1) of the cell), used for volume ratios; may be empty.
+        faces: (F, 4) particle indices of the outer quads, ordered so that their normal
+            (p1 - p0) x (p2 - p1) points out of the body; used for rendering; may be empty.
+
+    The rest length of every spring is the distance between its particles here.
+    """
+
+    positions: np.ndarray
+    springs: np.ndarray
+    spring_types: np.ndarray
+    cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 8), dtype=np.int64))
+    faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.int64))
+    rest_lengths: np.ndarray = field(init=False)
+    rest_volumes: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        positions = np.array(self.positions, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] < 1:
+            raise ValueError(f"positions must have shape (N, 3) with N >= 1, got {positions.shape}")
+        if not np.isfinite(positions).all():
+            raise ValueError("positions must be finite")
+        n = positions.shape[0]
+        springs = _index_array("springs", self.springs, 2, n)
+        spring_types = np.array(self.spring_types, dtype=np.int64).reshape(-1)
+        if spring_types.shape != (springs.shape[0],):
+            raise ValueError(
+                f"spring_types must have shape ({springs.shape[0]},) to match springs, "
+                f"got {spring_types.shape}"
+            )
+        if spring_types.size and (spring_types.min() < 0 or spring_types.max() > 2):
+            raise ValueError("spring_types must be SpringType values in [0, 2]")
+        if np.any(springs[:, 0] == springs[:, 1]):
+            raise ValueError("springs must join two different particles")
+        rest_lengths = np.linalg.norm(positions[springs[:, 0]] - positions[springs[:, 1]], axis=1)
+        if np.any(rest_lengths <= 0):
+            raise ValueError("springs must join particles at different positions (rest length > 0)")
+        cells = _index_array("cells", self.cells, 8, n)
+        faces = _index_array("faces", self.faces, 4, n)
+        rest_volumes = cell_volumes(positions, cells)
+        if np.any(rest_volumes <= 0):
+            raise ValueError("cells must have positive rest volume (check the corner order)")
+        for name, value in [
+            ("positions", positions),
+            ("springs", springs),
+            ("spring_types", spring_types),
+            ("cells", cells),
+            ("faces", faces),
+            ("rest_lengths", rest_lengths),
+            ("rest_volumes", rest_volumes),
+        ]:
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def num_particles(self) -> int:
+        """N, the number of particles."""
+        return self.positions.shape[0]
+
+    @property
+    def num_springs(self) -> int:
+        """S, the number of springs."""
+        return self.springs.shape[0]
+
+    @property
+    def num_cells(self) -> int:
+        """C, the number of hexahedral cells."""
+        return self.cells.shape[0]
+
+    def count_springs(self, spring_type: SpringType) -> int:
+        """Number of springs of one type."""
+        return int(np.count_nonzero(self.spring_types == spring_type))
+
+    def translated(self, offset) -> "Body":
+        """The same body with every rest position moved by `offset` (3,) in m."""
+        return Body(self.positions + np.asarray(offset, dtype=np.float64), self.springs,
+                    self.spring_types, self.cells, self.faces)
+
+    @classmethod
+    def from_voxels(cls, mask, cell_size: float = 1.0, origin=(0.0, 0.0, 0.0)) -> "Body":
+        """A body made of the filled cells of a voxel grid; neighbouring cells share particles.
+
+        mask: (X, Y, Z) bool, True where a cell is filled (axis 1 is up);
+        cell_size: edge length of a cell in m; origin: (3,) position of the grid's min corner in m.
+        Every cell contributes its 12 edges (REGULAR), 12 face diagonals (FACE) and 4 body
+        diagonals (DIAGONAL); a spring shared by two cells exists once.
+        """
+        mask = np.asarray(mask)
+        if mask.ndim != 3:
+            raise ValueError(f"mask must be a 3-D (X, Y, Z) array, got shape {mask.shape}")
+        mask = mask.astype(bool)
+        if not mask.any():
+            raise ValueError("mask must have at least one filled cell")
+        if not (np.isfinite(cell_size) and cell_size > 0):
+            raise ValueError(f"cell_size must be in (0, inf), got {cell_size!r}")
+        origin = np.asarray(origin, dtype=np.float64).reshape(3)
+
+        cell_index = np.argwhere(mask)  # (C, 3) lattice coordinates of the filled cells
+        corner_lattice = cell_index[:, None, :] + _CORNER_OFFSETS[None]  # (C, 8, 3)
+        lattice_shape = np.array(mask.shape) + 1
+        corner_keys = np.ravel_multi_index(corner_lattice.reshape(-1, 3).T, lattice_shape)
+        used, particle_of_key = np.unique(corner_keys, return_inverse=True)
+        cells = particle_of_key.reshape(-1, 8)
+        positions = origin + cell_size * np.stack(np.unravel_index(used, lattice_shape), axis=1)
+
+        pairs = cells[:, _CELL_SPRINGS].reshape(-1, 2)
+        pairs = np.sort(pairs, axis=1)
+        types = np.tile(_CELL_SPRING_TYPES, len(cells))
+        pairs, first = np.unique(pairs, axis=0, return_index=True)
+        types = types[first]
+        order = np.lexsort((pairs[:, 1], pairs[:, 0], types))
+
+        faces = []
+        filled = np.pad(mask, 1)
+        for axis, side in _FACE_DIRECTIONS:
+            step = np.zeros(3, dtype=np.int64)
+            step[axis] = 1 if side else -1
+            neighbour = cell_index + 1 + step
+            outer = ~filled[tuple(neighbour.T)]
+            corners = _cell_face_corners(axis, side)
+            quads = cells[outer][:, corners]
+            # Orient each quad outward: its normal must point along `step`.
+            p = positions[quads]
+            normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 1])
+            flip = normal @ step < 0
+            quads[flip] = quads[flip][:, ::-1]
+            faces.append(quads)
+        return cls(positions, pairs[order], types[order], cells, np.concatenate(faces))
+
+    @classmethod
+    def cube(cls, size: float = 1.0, resolution: int = 1, origin=(0.0, 0.0, 0.0)) -> "Body":
+        """A cube of edge `size` m made of resolution^3 cells; `origin` is its min corner."""
+        if isinstance(resolution, bool) or int(resolution) != resolution or resolution < 1:
+            raise ValueError(f"resolution must be an integer in [1, inf), got {resolution!r}")
+        if not (np.isfinite(size) and size > 0):
+            raise ValueError(f"size must be in (0, inf), got {size!r}")
+        n = int(resolution)
+        return cls.from_voxels(np.ones((n, n, n), dtype=bool), size / n, origin)
+
+    @classmethod
+    def four_cubes(cls, size: float = 1.0, origin=(0.0, 0.0, 0.0)) -> "Body":
+        """The seed's four attached cubes: a 2 x 1 x 2 slab of cubes of edge `size` m."""
+        if not (np.isfinite(size) and size > 0):
+            raise ValueError(f"size must be in (0, inf), got {size!r}")
+        return cls.from_voxels(np.ones((2, 1, 2), dtype=bool), size, origin)
+
+
+def _index_array(name: str, value, width: int, num_particles: int) -> np.ndarray:
+    """Validate an integer (M, width) array of particle indices."""
+    array = np.array(value, dtype=np.int64)
+    if array.size == 0:
+        return np.zeros((0, width), dtype=np.int64)
+    if array.ndim != 2 or array.shape[1] != width:
+        raise ValueError(f"{name} must have shape (M, {width}), got {array.shape}")
+    if array.min() < 0 or array.max() >= num_particles:
+        raise ValueError(f"{name} must hold particle indices in [0, {num_particles - 1}]")
+    return array

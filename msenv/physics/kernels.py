@@ -1,0 +1,462 @@
+"""The compiled hot loop: all substeps of a step, for a batch of bodies, in one call.
+
+Layout: every per-particle array is (N, 3, B) — particle, component, body — passed flat, so
+the innermost loop of every pass runs over bodies, which share one topology. Those loops read
+contiguous memory, have no reductions and index with unsigned offsets (no wraparound checks),
+so LLVM vectorizes them; a body computes exactly the same numbers whatever batch it is in.
+No fast-math and numpy's error model: IEEE arithmetic bit for bit, and a division by zero
+gives inf/NaN (caught by the health check) instead of a branch in the loop.
+
+Row r of a flat (R, B) array for bodies b0.. starts at offset r * B + b0; `_row` computes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange, uint64
+
+# Kernel codes of the integrators, in the order of params.INTEGRATORS.
+EULER, SEMI_IMPLICIT, RK4, IMPLICIT = 0, 1, 2, 3
+
+# Slots of the scalar parameter vector `prm`.
+(GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
+ MAX_SPEED) = range(12)
+NUM_PRM = 12
+
+# Slots of the work array (W, N * 3 * B).
+W_FORCE, W_X0, W_V0, W_XACC, W_VACC, W_XBACK, W_VBACK, W_RES, W_DIR, W_ADIR, W_DV, W_FLOOR = range(12)
+NUM_WORK = 12
+
+# Rows of the per-body scratch array (K * B).
+(S_STEP, S_INV_MASS, S_STRETCH, S_HEALTH, S_FASTEST, S_RR, S_RR_NEW, S_BB, S_PAP, S_ALPHA, S_BETA,
+ S_CONVERGED) = range(12)
+NUM_SCRATCH = 12
+
+# Rows of the per-body contact record (5 * B).
+C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK = range(5)
+NUM_CONTACT = 5
+
+_JIT = dict(cache=True, error_model="numpy")
+
+
+@njit(**_JIT)
+def _row(r, num_bodies, b0):
+    """Offset of row r for body b0 in a flat (R, B) array."""
+    return uint64(r) * uint64(num_bodies) + uint64(b0)
+
+
+@njit(**_JIT)
+def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
+            contact, record, spr, floor_jac, store_jacobian):
+    """Total force f on bodies b0..b1 at state (x, v); optionally the implicit Jacobian terms.
+
+    x, v, ext, f, floor_jac: flat (N, 3, B); k: flat (3, B); spr: flat (4, S, B);
+    scratch: flat (NUM_SCRATCH, B); contact: flat (NUM_CONTACT, B); nb: B.
+    """
+    n = x.shape[0] // (3 * nb)
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    g = prm[GRAVITY]
+    drag = prm[DRAG]
+    kd = prm[DAMPING]
+    kf = prm[FLOOR_K]
+    cf = prm[FLOOR_C]
+    mu = prm[FRICTION]
+    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
+    num_springs = springs.shape[0]
+    stretch = _row(S_STRETCH, nb, b0)
+
+    # Gravity, viscous drag and external forces.
+    for i in range(n):
+        rx = _row(3 * i, nb, b0)
+        ry = _row(3 * i + 1, nb, b0)
+        rz = _row(3 * i + 2, nb, b0)
+        for b in range(m):
+            f[rx + b] = ext[rx + b] - drag * v[rx + b]
+            f[ry + b] = ext[ry + b] - drag * v[ry + b] - mass[o + b] * g
+            f[rz + b] = ext[rz + b] - drag * v[rz + b]
+
+    # Witkin's damped springs: f_i = -(k (l - L) + kd (v_i - v_j).u) u, f_j = -f_i.
+    for s in range(num_springs):
+        ix = _row(3 * springs[s, 0], nb, b0)
+        iy = ix + uint64(nb)
+        iz = iy + uint64(nb)
+        jx = _row(3 * springs[s, 1], nb, b0)
+        jy = jx + uint64(nb)
+        jz = jy + uint64(nb)
+        kt = _row(types[s], nb, b0)
+        length0 = rest[s]
+        inv_length0 = inv_rest[s]
+        for b in range(m):
+            dx = x[ix + b] - x[jx + b]
+            dy = x[iy + b] - x[jy + b]
+            dz = x[iz + b] - x[jz + b]
+            length = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv_length = 1.0 / length
+            ux = dx * inv_length
+            uy = dy * inv_length
+            uz = dz * inv_length
+            closing = ((v[ix + b] - v[jx + b]) * ux + (v[iy + b] - v[jy + b]) * uy
+                       + (v[iz + b] - v[jz + b]) * uz)
+            magnitude = k[kt + b] * (length - length0) + kd * closing
+            f[ix + b] -= magnitude * ux
+            f[iy + b] -= magnitude * uy
+            f[iz + b] -= magnitude * uz
+            f[jx + b] += magnitude * ux
+            f[jy + b] += magnitude * uy
+            f[jz + b] += magnitude * uz
+            scratch[stretch + b] = max(scratch[stretch + b], length * inv_length0)
+        if store_jacobian:
+            sx = _row(s, nb, b0)
+            sy = _row(num_springs + s, nb, b0)
+            sz = _row(2 * num_springs + s, nb, b0)
+            st = _row(3 * num_springs + s, nb, b0)
+            for b in range(m):
+                dx = x[ix + b] - x[jx + b]
+                dy = x[iy + b] - x[jy + b]
+                dz = x[iz + b] - x[jz + b]
+                length = np.sqrt(dx * dx + dy * dy + dz * dz)
+                spr[sx + b] = dx / length
+                spr[sy + b] = dy / length
+                spr[sz + b] = dz / length
+                # Transverse stiffness k (1 - L/l), clamped at 0 so that the system stays
+                # positive definite in compression (Choi & Ko 2002).
+                spr[st + b] = max(k[kt + b] * (1.0 - length0 / length), 0.0)
+
+    # Floor y = 0: normal N = max(0, kf * depth - cf * v_y) while y < 0; regularized Coulomb
+    # friction -mu N v_t / sqrt(|v_t|^2 + eps^2) on the tangential velocity v_t = (v_x, v_z).
+    cfx = _row(C_FX, nb, b0)
+    cfy = _row(C_FY, nb, b0)
+    cfz = _row(C_FZ, nb, b0)
+    cn = _row(C_NORMAL, nb, b0)
+    for i in range(n):
+        rx = _row(3 * i, nb, b0)
+        ry = rx + uint64(nb)
+        rz = ry + uint64(nb)
+        for b in range(m):
+            y = x[ry + b]
+            inside = 1.0 if y < 0.0 else 0.0
+            normal = inside * (-kf * y - cf * v[ry + b])
+            pushing = 1.0 if normal > 0.0 else 0.0
+            normal = normal * pushing
+            vx = v[rx + b]
+            vz = v[rz + b]
+            slip = mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
+            f[rx + b] -= slip * vx
+            f[ry + b] += normal
+            f[rz + b] -= slip * vz
+            if record:
+                contact[cfx + b] -= slip * vx
+                contact[cfy + b] += normal
+                contact[cfz + b] -= slip * vz
+                contact[cn + b] += normal
+            if store_jacobian:
+                floor_jac[rx + b] = kf * pushing
+                floor_jac[ry + b] = cf * pushing
+                floor_jac[rz + b] = slip
+
+
+@njit(**_JIT)
+def _spring_operator(p, out, k, springs, types, spr, kd, h, nb, b0, b1, sign):
+    """out += sign * (h^2 K + h D) p for the springs' stiffness K and damping D (positive forms)."""
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    num_springs = springs.shape[0]
+    for s in range(num_springs):
+        ix = _row(3 * springs[s, 0], nb, b0)
+        iy = ix + uint64(nb)
+        iz = iy + uint64(nb)
+        jx = _row(3 * springs[s, 1], nb, b0)
+        jy = jx + uint64(nb)
+        jz = jy + uint64(nb)
+        kt = _row(types[s], nb, b0)
+        sx = _row(s, nb, b0)
+        sy = _row(num_springs + s, nb, b0)
+        sz = _row(2 * num_springs + s, nb, b0)
+        st = _row(3 * num_springs + s, nb, b0)
+        for b in range(m):
+            hb = h[o + b]
+            ux = spr[sx + b]
+            uy = spr[sy + b]
+            uz = spr[sz + b]
+            transverse = spr[st + b]
+            dx = p[ix + b] - p[jx + b]
+            dy = p[iy + b] - p[jy + b]
+            dz = p[iz + b] - p[jz + b]
+            along = dx * ux + dy * uy + dz * uz
+            axial = sign * (hb * hb * (k[kt + b] - transverse) + hb * kd) * along
+            lateral = sign * hb * hb * transverse
+            wx = lateral * dx + axial * ux
+            wy = lateral * dy + axial * uy
+            wz = lateral * dz + axial * uz
+            out[ix + b] += wx
+            out[iy + b] += wy
+            out[iz + b] += wz
+            out[jx + b] -= wx
+            out[jy + b] -= wy
+            out[jz + b] -= wz
+
+
+@njit(**_JIT)
+def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb, b0, b1):
+    """out = A p with A = M + h (drag + D + floor damping) + h^2 (K + floor stiffness)."""
+    n = p.shape[0] // (3 * nb)
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    drag = prm[DRAG]
+    for i in range(n):
+        rx = _row(3 * i, nb, b0)
+        ry = rx + uint64(nb)
+        rz = ry + uint64(nb)
+        for b in range(m):
+            hb = h[o + b]
+            diagonal = mass[o + b] + hb * drag
+            out[rx + b] = (diagonal + hb * floor_jac[rx + b]) * p[rx + b]
+            out[ry + b] = (diagonal + hb * floor_jac[ry + b]
+                           + hb * hb * floor_jac[rx + b]) * p[ry + b]
+            out[rz + b] = (diagonal + hb * floor_jac[rz + b]) * p[rz + b]
+    _spring_operator(p, out, k, springs, types, spr, prm[DAMPING], h, nb, b0, b1, 1.0)
+
+
+@njit(**_JIT)
+def _dot(a, c, out, nb, b0, b1):
+    """out[b] = sum over particles and components of a * c, for bodies b0..b1."""
+    rows = a.shape[0] // nb
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    for b in range(m):
+        out[o + b] = 0.0
+    for r in range(rows):
+        base = _row(r, nb, b0)
+        for b in range(m):
+            out[o + b] += a[base + b] * c[base + b]
+
+
+@njit(**_JIT)
+def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, work,
+                      spr, scratch, contact):
+    """Linearized backward Euler (Baraff & Witkin 1998), solved by matrix-free CG per body.
+
+    (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v);  v += dv;  x += h v.
+    The floor's stiffness enters as kf on y (the stiffness is taken for its y coordinate).
+    """
+    rows = x.shape[0] // nb
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    f = work[W_FORCE]
+    res = work[W_RES]
+    direction = work[W_DIR]
+    a_direction = work[W_ADIR]
+    dv = work[W_DV]
+    floor_jac = work[W_FLOOR]
+    h = scratch[S_STEP * nb:(S_STEP + 1) * nb]
+    rr = scratch[S_RR * nb:(S_RR + 1) * nb]
+    rr_new = scratch[S_RR_NEW * nb:(S_RR_NEW + 1) * nb]
+    bb = scratch[S_BB * nb:(S_BB + 1) * nb]
+    pap = scratch[S_PAP * nb:(S_PAP + 1) * nb]
+    alpha = scratch[S_ALPHA * nb:(S_ALPHA + 1) * nb]
+    beta = scratch[S_BETA * nb:(S_BETA + 1) * nb]
+    converged = scratch[S_CONVERGED * nb:(S_CONVERGED + 1) * nb]
+    _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
+            contact, True, spr, floor_jac, True)
+
+    # Right-hand side h f - h^2 K v, with K the (positive) stiffness of springs and floor.
+    for r in range(rows):
+        base = _row(r, nb, b0)
+        for b in range(m):
+            res[base + b] = h[o + b] * f[base + b]
+    n = rows // 3
+    for i in range(n):
+        rx = _row(3 * i, nb, b0)
+        ry = rx + uint64(nb)
+        for b in range(m):
+            res[ry + b] -= h[o + b] * h[o + b] * floor_jac[rx + b] * v[ry + b]
+    # The spring operator with kd = 0 applies h^2 K alone.
+    _spring_operator(v, res, k, springs, types, spr, 0.0, h, nb, b0, b1, -1.0)
+
+    for r in range(rows):
+        base = _row(r, nb, b0)
+        for b in range(m):
+            dv[base + b] = 0.0
+            direction[base + b] = res[base + b]
+    _dot(res, res, rr, nb, b0, b1)
+    tol2 = prm[CG_TOL] * prm[CG_TOL]
+    for b in range(m):
+        bb[o + b] = rr[o + b]
+    for _ in range(int(prm[CG_ITER])):
+        remaining = 0
+        for b in range(m):
+            converged[o + b] = 1.0 if rr[o + b] <= tol2 * bb[o + b] else 0.0
+            remaining += 1 - int(converged[o + b])
+        if remaining == 0:
+            break
+        _system_operator(direction, a_direction, mass, k, springs, types, spr, floor_jac, prm,
+                         h, nb, b0, b1)
+        _dot(direction, a_direction, pap, nb, b0, b1)
+        for b in range(m):
+            # A converged body takes no further step, so it ends where it would alone.
+            alpha[o + b] = 0.0 if converged[o + b] > 0.0 else rr[o + b] / pap[o + b]
+        for r in range(rows):
+            base = _row(r, nb, b0)
+            for b in range(m):
+                dv[base + b] += alpha[o + b] * direction[base + b]
+                res[base + b] -= alpha[o + b] * a_direction[base + b]
+        _dot(res, res, rr_new, nb, b0, b1)
+        for b in range(m):
+            beta[o + b] = 0.0 if converged[o + b] > 0.0 else rr_new[o + b] / rr[o + b]
+            rr[o + b] = rr_new[o + b]
+        for r in range(rows):
+            base = _row(r, nb, b0)
+            for b in range(m):
+                direction[base + b] = res[base + b] + beta[o + b] * direction[base + b]
+
+    for r in range(rows):
+        base = _row(r, nb, b0)
+        for b in range(m):
+            v[base + b] += dv[base + b]
+            x[base + b] += h[o + b] * v[base + b]
+
+
+@njit(**_JIT)
+def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator, substeps,
+                  b0, b1, work, spr, scratch, contact, unstable, time):
+    """Advance bodies b0..b1 by `substeps` substeps; flag and freeze any that become unstable.
+
+    x, v, ext: flat (N, 3, B) positions m, velocities m/s, external forces N; mass: (B,) kg;
+    k: flat (3, B) spring constants N/m by SpringType; springs: (S, 2); types, rest,
+    inv_rest: (S,); prm: (NUM_PRM,) scalars; work: (NUM_WORK, N * 3 * B); spr: flat (4, S, B);
+    scratch: flat (NUM_SCRATCH, B); contact: flat (NUM_CONTACT, B) floor force record;
+    unstable: (B,) bool, set here; time: (B,) s, advanced here. An unstable body is put back to
+    its state at the start of the call and no longer moves (nor does its time).
+    """
+    nb = mass.shape[0]
+    rows = x.shape[0] // nb
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    dt = prm[DT]
+    f = work[W_FORCE]
+    x0 = work[W_X0]
+    v0 = work[W_V0]
+    xacc = work[W_XACC]
+    vacc = work[W_VACC]
+    xback = work[W_XBACK]
+    vback = work[W_VBACK]
+    floor_jac = work[W_FLOOR]
+    h = _row(S_STEP, nb, b0)
+    inv_mass = _row(S_INV_MASS, nb, b0)
+    stretch = _row(S_STRETCH, nb, b0)
+    health = _row(S_HEALTH, nb, b0)
+    fastest = _row(S_FASTEST, nb, b0)
+    normal = _row(C_NORMAL, nb, b0)
+    peak = _row(C_PEAK, nb, b0)
+    max_stretch = prm[MAX_STRETCH]
+    max_speed = prm[MAX_SPEED]
+
+    for b in range(m):
+        scratch[h + b] = 0.0 if unstable[o + b] else dt
+        scratch[inv_mass + b] = 1.0 / mass[o + b]
+    for row in range(NUM_CONTACT):
+        base = _row(row, nb, b0)
+        for b in range(m):
+            contact[base + b] = 0.0
+    for r in range(rows):
+        base = _row(r, nb, b0)
+        for b in range(m):
+            xback[base + b] = x[base + b]
+            vback[base + b] = v[base + b]
+
+    for _ in range(substeps):
+        for b in range(m):
+            scratch[stretch + b] = 0.0
+            contact[normal + b] = 0.0
+
+        if integrator == SEMI_IMPLICIT:
+            _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
+                    scratch, contact, True, spr, floor_jac, False)
+            for r in range(rows):
+                base = _row(r, nb, b0)
+                for b in range(m):
+                    v[base + b] += scratch[h + b] * scratch[inv_mass + b] * f[base + b]
+                    x[base + b] += scratch[h + b] * v[base + b]
+        elif integrator == EULER:
+            _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
+                    scratch, contact, True, spr, floor_jac, False)
+            for r in range(rows):
+                base = _row(r, nb, b0)
+                for b in range(m):
+                    x[base + b] += scratch[h + b] * v[base + b]
+                    v[base + b] += scratch[h + b] * scratch[inv_mass + b] * f[base + b]
+        elif integrator == RK4:
+            for r in range(rows):
+                base = _row(r, nb, b0)
+                for b in range(m):
+                    x0[base + b] = x[base + b]
+                    v0[base + b] = v[base + b]
+                    xacc[base + b] = 0.0
+                    vacc[base + b] = 0.0
+            for stage in range(4):
+                _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
+                        scratch, contact, stage == 0, spr, floor_jac, False)
+                weight = 1.0 if stage == 0 or stage == 3 else 2.0
+                fraction = 0.5 if stage < 2 else 1.0
+                for r in range(rows):
+                    base = _row(r, nb, b0)
+                    for b in range(m):
+                        acceleration = scratch[inv_mass + b] * f[base + b]
+                        xacc[base + b] += weight * v[base + b]
+                        vacc[base + b] += weight * acceleration
+                        x[base + b] = x0[base + b] + fraction * scratch[h + b] * v[base + b]
+                        v[base + b] = v0[base + b] + fraction * scratch[h + b] * acceleration
+            for r in range(rows):
+                base = _row(r, nb, b0)
+                for b in range(m):
+                    x[base + b] = x0[base + b] + scratch[h + b] / 6.0 * xacc[base + b]
+                    v[base + b] = v0[base + b] + scratch[h + b] / 6.0 * vacc[base + b]
+        else:
+            _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
+                              work, spr, scratch, contact)
+
+        # Health: a non-finite state (the sum propagates NaN and inf), an extreme stretch, or
+        # a particle outrunning the time step (max |v_c| past MAX_SPEED).
+        for b in range(m):
+            contact[peak + b] = max(contact[peak + b], contact[normal + b])
+            scratch[health + b] = 0.0
+            scratch[fastest + b] = 0.0
+        for r in range(rows):
+            base = _row(r, nb, b0)
+            for b in range(m):
+                scratch[health + b] += x[base + b] + v[base + b]
+                scratch[fastest + b] = max(scratch[fastest + b], abs(v[base + b]))
+        for b in range(m):
+            if scratch[h + b] > 0.0 and not (np.isfinite(scratch[health + b])
+                                             and scratch[stretch + b] <= max_stretch
+                                             and scratch[fastest + b] <= max_speed):
+                unstable[o + b] = True
+                scratch[h + b] = 0.0
+                for r in range(rows):
+                    base = _row(r, nb, b0)
+                    x[base + b] = xback[base + b]
+                    v[base + b] = vback[base + b]
+    for b in range(m):
+        if not unstable[o + b]:
+            time[o + b] += substeps * dt
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def advance_parallel(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator,
+                     substeps, chunks, work, spr, scratch, contact, unstable, time):
+    """advance_chunk over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
+    for c in prange(chunks.shape[0] - 1):
+        advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator,
+                      substeps, chunks[c], chunks[c + 1], work, spr, scratch, contact, unstable,
+                      time)
+
+
+@njit(**_JIT)
+def advance_serial(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator,
+                   substeps, chunks, work, spr, scratch, contact, unstable, time):
+    """advance_chunk over the body ranges chunks[c]..chunks[c + 1], in this thread."""
+    for c in range(chunks.shape[0] - 1):
+        advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator,
+                      substeps, chunks[c], chunks[c + 1], work, spr, scratch, contact, unstable,
+                      time)

@@ -1,0 +1,283 @@
+"""The batched Simulator: B copies of one body, stepped together by one compiled call."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from msenv.physics import kernels
+from msenv.physics.body import Body, cell_volumes
+from msenv.physics.params import INTEGRATORS, PhysicsParams, check_range
+
+__all__ = ["Simulator"]
+
+# Bodies per compiled chunk: enough for the vector units, few enough to stay in cache.
+_CHUNK_FLOATS = 1 << 14
+# Below this many bodies one thread is faster than waking the pool.
+_PARALLEL_MIN_BODIES = 128
+
+
+class Simulator:
+    """B bodies of one topology with per-body spring constants and mass, stepped at once.
+
+    Arguments:
+        body: the `Body` every copy is made of.
+        params: `PhysicsParams`; the defaults when None.
+        num_envs: B, the number of bodies, in [1, inf).
+
+    State is `x`, `v`: (B, N, 3) positions in m and velocities in m/s (float64, assignable;
+    they are views of the simulator's own storage). A body whose state turns non-finite, whose
+    springs stretch past `params.max_stretch`, or whose particles move farther than
+    `params.max_substep_travel` times the shortest rest length in one substep (the time step no
+    longer resolves it) is flagged in `unstable` and put back to its state at the start of the
+    step, frozen there until `reset`; the other bodies go on unharmed.
+    """
+
+    def __init__(self, body: Body, params: PhysicsParams | None = None, num_envs: int = 1):
+        if not isinstance(body, Body):
+            raise ValueError(f"body must be a msenv.physics.Body, got {type(body).__name__}")
+        params = PhysicsParams() if params is None else params
+        if not isinstance(params, PhysicsParams):
+            raise ValueError(f"params must be a PhysicsParams, got {type(params).__name__}")
+        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
+        self.body = body
+        self.num_envs = b = int(num_envs)
+        n, s = body.num_particles, body.num_springs
+        self._springs = np.ascontiguousarray(body.springs, dtype=np.int64)
+        self._types = np.ascontiguousarray(body.spring_types, dtype=np.int64)
+        self._rest = np.ascontiguousarray(body.rest_lengths)
+        self._inv_rest = 1.0 / self._rest
+        self._x = np.zeros((n, 3, b))
+        self._v = np.zeros((n, 3, b))
+        self._ext = np.zeros((n, 3, b))
+        self._ext_is_zero = True
+        self._mass = np.empty(b)
+        self._k = np.empty((3, b))
+        self._work = np.zeros((kernels.NUM_WORK, n * 3 * b))
+        self._spr = np.zeros(4 * s * b)
+        self._scratch = np.zeros(kernels.NUM_SCRATCH * b)
+        self._contact = np.zeros((kernels.NUM_CONTACT, b))
+        self._last_substeps = 1
+        self._unstable = np.zeros(b, dtype=np.bool_)
+        self._time = np.zeros(b)
+        chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)))
+        self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
+        self._advance = (kernels.advance_parallel if b >= _PARALLEL_MIN_BODIES
+                         else kernels.advance_serial)
+        self._prm = np.zeros(kernels.NUM_PRM)
+        # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
+        self._state_args = (self._x.reshape(-1), self._v.reshape(-1), self._ext.reshape(-1),
+                            self._mass, self._k.reshape(-1), self._springs, self._types,
+                            self._rest, self._inv_rest, self._prm)
+        self._buffer_args = (self._chunks, self._work, self._spr, self._scratch,
+                             self._contact.reshape(-1), self._unstable, self._time)
+        self._set_params(params)
+        self.set_mass(params.mass)
+        self.set_stiffness(*params.stiffness)
+        self.reset()
+
+    # ----------------------------------------------------------------------------- parameters
+    @property
+    def params(self) -> PhysicsParams:
+        """The scalar parameters; per-body mass and stiffness live in `mass` and `stiffness`."""
+        return self._params
+
+    def update_params(self, **changes) -> None:
+        """Change parameters (validated); a new mass or spring constant applies to every body."""
+        params = self._params.replace(**changes)
+        self._set_params(params)
+        if "mass" in changes:
+            self.set_mass(params.mass)
+        stiffness = {name: getattr(params, name) for name in ("k_regular", "k_face", "k_diagonal")
+                     if name in changes}
+        if stiffness:
+            self.set_stiffness(**stiffness)
+
+    def _set_params(self, params: PhysicsParams) -> None:
+        self._params = params
+        self._integrator = INTEGRATORS.index(params.integrator)
+        prm = self._prm
+        prm[kernels.GRAVITY] = params.gravity
+        prm[kernels.DRAG] = params.drag
+        prm[kernels.DAMPING] = params.damping
+        prm[kernels.FLOOR_K] = params.floor_stiffness
+        prm[kernels.FLOOR_C] = params.floor_damping
+        prm[kernels.FRICTION] = params.friction
+        prm[kernels.FRICTION_V] = params.friction_velocity
+        prm[kernels.MAX_STRETCH] = params.max_stretch
+        prm[kernels.DT] = params.dt
+        prm[kernels.CG_TOL] = params.cg_tolerance
+        prm[kernels.CG_ITER] = params.cg_max_iterations
+        shortest = self._rest.min() if self._rest.size else np.inf
+        prm[kernels.MAX_SPEED] = params.max_substep_travel * shortest / params.dt
+
+    def _per_body(self, name: str, value, low: float, low_inclusive: bool) -> np.ndarray:
+        """`value` as a (B,) array, every entry checked against [low, inf) or (low, inf)."""
+        array = np.asarray(value, dtype=np.float64)
+        if array.ndim == 0:
+            check_range(name, float(array), low, np.inf, low_inclusive)
+            return np.full(self.num_envs, float(array))
+        if array.shape != (self.num_envs,):
+            raise ValueError(f"{name} must be a scalar or have shape ({self.num_envs},), "
+                             f"got {array.shape}")
+        for entry in array:
+            check_range(name, entry, low, np.inf, low_inclusive)
+        return array
+
+    def set_stiffness(self, k_regular=None, k_face=None, k_diagonal=None) -> None:
+        """Set spring constants in N/m by type; each a scalar or (B,); None keeps the current."""
+        for row, (name, value) in enumerate(
+            [("k_regular", k_regular), ("k_face", k_face), ("k_diagonal", k_diagonal)]
+        ):
+            if value is not None:
+                self._k[row] = self._per_body(name, value, 0.0, True)
+
+    def set_mass(self, mass) -> None:
+        """Set the mass of every particle in kg: a scalar, or (B,) for one value per body."""
+        self._mass[:] = self._per_body("mass", mass, 0.0, False)
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """(B, 3) spring constants in N/m, columns indexed by SpringType (a copy)."""
+        return self._k.T.copy()
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(B,) particle mass of each body in kg (a copy)."""
+        return self._mass.copy()
+
+    # ---------------------------------------------------------------------------------- state
+    @property
+    def x(self) -> np.ndarray:
+        """(B, N, 3) particle positions in m (a writable view)."""
+        return self._x.transpose(2, 0, 1)
+
+    @x.setter
+    def x(self, value) -> None:
+        self._x[...] = self._state_array("x", value).transpose(1, 2, 0)
+
+    @property
+    def v(self) -> np.ndarray:
+        """(B, N, 3) particle velocities in m/s (a writable view)."""
+        return self._v.transpose(2, 0, 1)
+
+    @v.setter
+    def v(self, value) -> None:
+        self._v[...] = self._state_array("v", value).transpose(1, 2, 0)
+
+    @property
+    def unstable(self) -> np.ndarray:
+        """(B,) bool: bodies that blew up and are frozen until `reset` (a copy)."""
+        return self._unstable.copy()
+
+    @property
+    def time(self) -> np.ndarray:
+        """(B,) simulated seconds since each body's last reset (a copy)."""
+        return self._time.copy()
+
+    def _state_array(self, name: str, value, count: int | None = None) -> np.ndarray:
+        """`value` as a finite (count, N, 3) array; an (N, 3) value is repeated for every body."""
+        count = self.num_envs if count is None else count
+        n = self.body.num_particles
+        array = np.asarray(value, dtype=np.float64)
+        if array.shape == (n, 3):
+            array = np.broadcast_to(array, (count, n, 3))
+        if array.shape != (count, n, 3):
+            raise ValueError(f"{name} must have shape ({count}, {n}, 3) or ({n}, 3), "
+                             f"got {array.shape}")
+        if not np.isfinite(array).all():
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+        return array
+
+    def reset(self, indices=None, positions=None, velocities=None) -> None:
+        """Put bodies back to a state and clear their time, contact record and unstable flag.
+
+        indices: which bodies (an index array, a (B,) bool mask, or None for all);
+        positions, velocities: (K, N, 3) or (N, 3) for those K bodies, in m and m/s; by default
+        the body's rest positions and zero velocity.
+        """
+        selected = np.arange(self.num_envs)[slice(None) if indices is None else indices]
+        count = selected.size
+        positions = self.body.positions if positions is None else positions
+        velocities = np.zeros((count, self.body.num_particles, 3)) if velocities is None else velocities
+        self._x[:, :, selected] = self._state_array("positions", positions, count).transpose(1, 2, 0)
+        self._v[:, :, selected] = self._state_array("velocities", velocities, count).transpose(1, 2, 0)
+        self._unstable[selected] = False
+        self._time[selected] = 0.0
+        self._contact[:, selected] = 0.0
+
+    # ------------------------------------------------------------------------------- stepping
+    def step(self, substeps: int = 1, forces=None) -> None:
+        """Advance every body by `substeps` time steps of `params.dt`, in one compiled call.
+
+        forces: external forces in N, (B, N, 3) or (N, 3) for all bodies, held constant over
+        the substeps; None for none.
+        """
+        if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
+        if forces is None:
+            if not self._ext_is_zero:
+                self._ext.fill(0.0)
+                self._ext_is_zero = True
+        else:
+            self._ext[...] = self._state_array("forces", forces).transpose(1, 2, 0)
+            self._ext_is_zero = False
+        self._advance(*self._state_args, self._integrator, int(substeps), *self._buffer_args)
+        self._last_substeps = int(substeps)
+
+    # -------------------------------------------------------------------------- named queries
+    def centroid(self) -> np.ndarray:
+        """(B, 3) mean particle position in m (particles share one mass: the centre of mass)."""
+        return self._x.mean(axis=0).T
+
+    def centroid_velocity(self) -> np.ndarray:
+        """(B, 3) mean particle velocity in m/s."""
+        return self._v.mean(axis=0).T
+
+    def lowest_height(self) -> np.ndarray:
+        """(B,) height of the lowest particle in m (negative while it is in the floor)."""
+        return self._x[:, 1, :].min(axis=0)
+
+    def momentum(self) -> np.ndarray:
+        """(B, 3) total linear momentum in kg m/s."""
+        return self._v.sum(axis=0).T * self._mass[:, None]
+
+    def spring_lengths(self) -> np.ndarray:
+        """(B, S) current length of every spring in m."""
+        delta = self._x[self._springs[:, 0]] - self._x[self._springs[:, 1]]  # (S, 3, B)
+        return np.sqrt((delta * delta).sum(axis=1)).T
+
+    def spring_strain(self) -> np.ndarray:
+        """(B, S) strain of every spring: length / rest length - 1 (positive when stretched)."""
+        return self.spring_lengths() / self._rest - 1.0
+
+    def volume_ratio(self) -> np.ndarray:
+        """(B, C) volume of every cell over its rest volume; negative when a cell inverts."""
+        return cell_volumes(self.x, self.body.cells) / self.body.rest_volumes
+
+    def contact_force(self) -> np.ndarray:
+        """(B, 3) floor force on each body in N, averaged over the substeps of the last step."""
+        return self._contact[kernels.C_FX:kernels.C_FZ + 1].T / self._last_substeps
+
+    def peak_contact_force(self) -> np.ndarray:
+        """(B,) largest total normal floor force on each body in N over the last step's substeps."""
+        return self._contact[kernels.C_PEAK].copy()
+
+    def kinetic_energy(self) -> np.ndarray:
+        """(B,) kinetic energy in J."""
+        return 0.5 * self._mass * (self._v * self._v).sum(axis=(0, 1))
+
+    def potential_energy(self) -> np.ndarray:
+        """(B,) gravitational + spring + floor penalty potential energy in J (zero at y = 0)."""
+        params = self._params
+        gravitational = self._mass * params.gravity * self._x[:, 1, :].sum(axis=0)
+        stretch = self.spring_lengths() - self._rest  # (B, S)
+        k_per_spring = self._k[self._types].T  # (B, S)
+        elastic = 0.5 * (k_per_spring * stretch * stretch).sum(axis=1)
+        depth = np.maximum(-self._x[:, 1, :], 0.0)
+        floor = 0.5 * params.floor_stiffness * (depth * depth).sum(axis=0)
+        return gravitational + elastic + floor
+
+    def energy(self) -> np.ndarray:
+        """(B,) total mechanical energy in J: kinetic + gravitational + spring + floor."""
+        return self.kinetic_energy() + self.potential_energy()
