@@ -1,0 +1,379 @@
+"""Fast off-screen frames of a mass-spring body: one persistent matplotlib Agg figure, no display.
+
+The scene is projected by a small perspective camera written with numpy and drawn as a handful of
+2-D collections placed in pixel coordinates (no Axes, no mplot3d), whose data is replaced every
+frame: the floor, its grid, the body's shadow, the shaded faces, the springs and the masses.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import CircleCollection, LineCollection, PolyCollection
+from matplotlib.colors import to_rgb
+from matplotlib.figure import Figure
+from matplotlib.transforms import IdentityTransform
+
+from msenv.physics import Body
+
+__all__ = ["Renderer", "STYLES", "SPRING_COLORINGS", "tile_frames"]
+
+STYLES = ("springs", "shaded")
+"""view styles: the seed's mass-spring view, and lit outer faces (optionally with springs on top)"""
+SPRING_COLORINGS = ("type", "strain")
+"""what the spring colours show: their SpringType, or their strain (blue compressed, red stretched)"""
+
+SKY = to_rgb("#e6edf3")
+FLOOR = to_rgb("#cdc8bc")
+GRID = to_rgb("#b3ad9f")
+SHADOW = to_rgb("#9d978a")
+FACE = to_rgb("#e5813a")
+MASS = to_rgb("#1d2330")
+# Indexed by SpringType: REGULAR, FACE, DIAGONAL.
+SPRING_TYPE_COLORS = np.array([to_rgb("#1f4e9c"), to_rgb("#2a9d5c"), to_rgb("#c0392b")])
+
+_NEAR = 0.05  # m: the camera's near plane; floor geometry closer than this is clipped away
+_FLOOR_EXTENT = 40.0  # m: half-width of the floor square around the camera's target
+_GRID_EXTENT = 6.0  # m: half-width of the drawn grid around the target
+_GRID_SPACING = 0.5  # m
+_FIT_MARGIN = 1.15  # the body's bounding sphere fills at most 1 / margin of the field of view
+# The four edges and two diagonals of a quad face, as corner pairs.
+_QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
+
+
+def _check_choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+def _check_positive(name: str, value) -> float:
+    number = float(value)
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
+    return number
+
+
+class Renderer:
+    """Draws one body (or an empty scene) to (H, W, 3) uint8 frames, reusing one Agg figure.
+
+    Arguments:
+        body: the `Body` whose topology is drawn (springs, faces); None for an empty scene.
+        width, height: frame size in pixels.
+        style: "springs" (masses as dots, springs as lines) or "shaded" (lit outer faces).
+        spring_colors: "type" (by SpringType) or "strain" (blue compressed, red stretched).
+        mass_size: diameter of a mass in points at the camera's nominal distance.
+        spring_width: line width of a spring in points.
+        show_springs_on_shaded: in the shaded view, draw the springs and masses of the visible
+            faces on top of them.
+        strain_range: strain drawn at full colour in the "strain" colouring.
+        azimuth, elevation: camera direction from its target in degrees (elevation above the floor).
+        distance: nominal camera distance from its target in m; it backs off when the body would
+            leave the view.
+        fov: vertical field of view in degrees.
+        target_height: height in m the camera looks at; it follows the body's centroid in x and z
+            only, so a falling body moves down the image.
+        light: (3,) direction towards the light (normalized here).
+        ambient, diffuse: Lambertian shading, intensity = ambient + diffuse * max(0, n . light).
+
+    Identical positions give identical frames: the camera is a function of the positions alone.
+    """
+
+    def __init__(self, body: Body | None, width: int = 480, height: int = 480,
+                 style: str = "springs", spring_colors: str = "type", mass_size: float = 6.0,
+                 spring_width: float = 1.5, show_springs_on_shaded: bool = True,
+                 strain_range: float = 0.2, azimuth: float = 35.0, elevation: float = 22.0,
+                 distance: float = 4.5, fov: float = 45.0, target_height: float = 0.6,
+                 light=(0.6, 1.0, 0.8), ambient: float = 0.45, diffuse: float = 0.6):
+        for name, value in [("width", width), ("height", height)]:
+            if isinstance(value, bool) or int(value) != value or value < 16:
+                raise ValueError(f"{name} must be an integer in [16, inf), got {value!r}")
+        self.width, self.height = int(width), int(height)
+        self.style = style
+        self.spring_colors = spring_colors
+        self.mass_size = mass_size
+        self.spring_width = spring_width
+        self.show_springs_on_shaded = bool(show_springs_on_shaded)
+        self.strain_range = _check_positive("strain_range", strain_range)
+        self.distance = _check_positive("distance", distance)
+        if not 1.0 <= fov <= 170.0:
+            raise ValueError(f"fov must be in [1, 170] degrees, got {fov!r}")
+        self._tan_half_fov = math.tan(math.radians(fov) / 2.0)
+        # Horizontal and vertical half-angles differ on a non-square frame; fit to the narrower.
+        self._fit_sin = math.sin(math.atan(self._tan_half_fov * min(1.0, width / height)))
+        azimuth, elevation = math.radians(azimuth), math.radians(elevation)
+        self._view_direction = np.array([math.cos(elevation) * math.sin(azimuth),
+                                         math.sin(elevation),
+                                         math.cos(elevation) * math.cos(azimuth)])
+        self.target_height = float(target_height)
+        light = np.asarray(light, dtype=np.float64)
+        if light.shape != (3,) or light[1] <= 0:
+            raise ValueError(f"light must be a (3,) direction pointing up (y > 0), got {light!r}")
+        self._light = light / np.linalg.norm(light)
+        self.ambient, self.diffuse = float(ambient), float(diffuse)
+
+        self.figure = Figure(figsize=(self.width / 100.0, self.height / 100.0), dpi=100,
+                             facecolor=SKY)
+        self.canvas = FigureCanvasAgg(self.figure)
+        pixels = dict(transform=IdentityTransform())
+        self._floor = PolyCollection([], facecolors=[FLOOR], edgecolors="none",
+                                     antialiased=False, zorder=0, **pixels)
+        self._grid = LineCollection([], colors=[GRID], linewidths=0.8, antialiased=False,
+                                    zorder=1, **pixels)
+        # Not antialiased, so that neighbouring shadow quads leave no seams.
+        self._shadow = PolyCollection([], facecolors=[SHADOW], edgecolors="none",
+                                      antialiased=False, zorder=2, **pixels)
+        self._faces = PolyCollection([], edgecolors="face", linewidths=0.5, zorder=3, **pixels)
+        self._springs = LineCollection([], zorder=4, **pixels)
+        self._masses = CircleCollection([], facecolors=[MASS], edgecolors="none", zorder=5,
+                                        offsets=np.zeros((0, 2)), offset_transform=IdentityTransform())
+        for artist in (self._floor, self._grid, self._shadow, self._faces, self._springs,
+                       self._masses):
+            self.figure.add_artist(artist)
+        self.canvas.draw()
+        if self.canvas.get_width_height() != (self.width, self.height):
+            raise ValueError(f"the canvas came out {self.canvas.get_width_height()}, "
+                             f"not {(self.width, self.height)}")
+        self.set_body(body)
+
+    # -------------------------------------------------------------------------------- settings
+    @property
+    def style(self) -> str:
+        """The view style, one of STYLES."""
+        return self._style
+
+    @style.setter
+    def style(self, value: str) -> None:
+        self._style = _check_choice("style", value, STYLES)
+
+    @property
+    def spring_colors(self) -> str:
+        """What the spring colours show, one of SPRING_COLORINGS."""
+        return self._spring_colors
+
+    @spring_colors.setter
+    def spring_colors(self, value: str) -> None:
+        self._spring_colors = _check_choice("spring_colors", value, SPRING_COLORINGS)
+
+    @property
+    def mass_size(self) -> float:
+        """Diameter of a mass in points at the nominal camera distance."""
+        return self._mass_size
+
+    @mass_size.setter
+    def mass_size(self, value: float) -> None:
+        self._mass_size = _check_positive("mass_size", value)
+
+    @property
+    def spring_width(self) -> float:
+        """Line width of a spring in points."""
+        return self._spring_width
+
+    @spring_width.setter
+    def spring_width(self, value: float) -> None:
+        self._spring_width = _check_positive("spring_width", value)
+
+    def set_body(self, body: Body | None) -> None:
+        """Draw `body`'s topology from now on (None: an empty scene); the figure is kept."""
+        if body is not None and not isinstance(body, Body):
+            raise ValueError(f"body must be a msenv.physics.Body or None, got {type(body).__name__}")
+        self.body = body
+        if body is None:
+            self._face_springs = np.zeros((0, 6), dtype=np.int64)
+            return
+        index = {(int(a), int(b)): s for s, (a, b) in enumerate(np.sort(body.springs, axis=1))}
+        corners = np.sort(body.faces[:, _QUAD_PAIRS], axis=2)  # (F, 6, 2)
+        # (F, 6) springs lying in each face (its edges and diagonals), -1 where there is none.
+        self._face_springs = np.array(
+            [[index.get((int(a), int(b)), -1) for a, b in face] for face in corners],
+            dtype=np.int64).reshape(-1, 6)
+
+    # -------------------------------------------------------------------------------- camera
+    def camera(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eye (3,) and target (3,) in m, and the (3, 3) camera basis (rows: right, up, forward).
+
+        positions: (N, 3) in m; the camera looks at them from the configured direction, backing
+        off from the nominal distance until their bounding sphere fits in the view.
+        """
+        if len(positions):
+            centroid = positions.mean(axis=0)
+            target = np.array([centroid[0], self.target_height, centroid[2]])
+            radius = np.sqrt(((positions - target) ** 2).sum(axis=1)).max()
+        else:
+            target = np.array([0.0, self.target_height, 0.0])
+            radius = 0.0
+        distance = max(self.distance, _FIT_MARGIN * radius / self._fit_sin)
+        eye = target + distance * self._view_direction
+        forward = -self._view_direction
+        right = np.cross(forward, (0.0, 1.0, 0.0))
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        return eye, target, np.stack([right, up, forward])
+
+    def _to_camera(self, points: np.ndarray) -> np.ndarray:
+        """(..., 3) world points in m -> (..., 3) camera coordinates (right, up, depth) in m."""
+        return (points - self._eye) @ self._basis.T
+
+    def _to_pixels(self, camera_points: np.ndarray) -> np.ndarray:
+        """(..., 3) camera coordinates in front of the near plane -> (..., 2) pixel coordinates."""
+        focal = 0.5 * self.height / self._tan_half_fov  # pixels per unit of x / depth
+        depth = np.maximum(camera_points[..., 2:3], _NEAR)
+        return camera_points[..., :2] * (focal / depth) + (0.5 * self.width, 0.5 * self.height)
+
+    # --------------------------------------------------------------------------------- floor
+    def _draw_floor(self, target: np.ndarray) -> None:
+        """Floor square and grid around `target` (3,), clipped to the near plane."""
+        cx, cz = target[0], target[2]
+        e = _FLOOR_EXTENT
+        square = np.array([[cx - e, 0, cz - e], [cx + e, 0, cz - e],
+                           [cx + e, 0, cz + e], [cx - e, 0, cz + e]])
+        polygon = _clip_polygon(self._to_camera(square))
+        self._floor.set_verts([self._to_pixels(polygon)] if len(polygon) >= 3 else [])
+
+        # Grid lines at fixed world coordinates, so the floor slides under a moving camera.
+        count = int(round(2 * _GRID_EXTENT / _GRID_SPACING)) + 1
+        steps = _GRID_SPACING * np.arange(count)
+        xs = math.floor((cx - _GRID_EXTENT) / _GRID_SPACING) * _GRID_SPACING + steps
+        zs = math.floor((cz - _GRID_EXTENT) / _GRID_SPACING) * _GRID_SPACING + steps
+        x0, x1, z0, z1 = xs[0], xs[-1], zs[0], zs[-1]
+        ends = np.concatenate([
+            np.stack([np.stack([xs, 0 * xs, np.full(count, z0)], 1),
+                      np.stack([xs, 0 * xs, np.full(count, z1)], 1)], 1),
+            np.stack([np.stack([np.full(count, x0), 0 * zs, zs], 1),
+                      np.stack([np.full(count, x1), 0 * zs, zs], 1)], 1),
+        ])  # (L, 2, 3)
+        segments = self._to_pixels(_clip_segments(self._to_camera(ends)))  # (K, 2, 2)
+        # One polyline broken by NaN rows draws as one path: far cheaper than K paths.
+        breaks = np.full((len(segments), 1, 2), np.nan)
+        self._grid.set_segments([np.concatenate([segments, breaks], axis=1).reshape(-1, 2)])
+
+    # -------------------------------------------------------------------------------- render
+    def render(self, positions=None, strain=None) -> np.ndarray:
+        """An (H, W, 3) uint8 frame of the body at `positions` (N, 3) in m; reads, never writes.
+
+        strain: (S,) spring strains for the "strain" colouring; computed from `positions` when
+        None. With no body set, `positions` must be None or empty and the empty floor is drawn.
+        """
+        body = self.body
+        count = 0 if body is None else body.num_particles
+        positions = (np.zeros((0, 3)) if positions is None
+                     else np.array(positions, dtype=np.float64, copy=True))
+        if positions.shape != (count, 3):
+            raise ValueError(f"positions must have shape ({count}, 3), got {positions.shape}")
+        if not np.isfinite(positions).all():
+            raise ValueError("positions must be finite")
+        self._eye, target, self._basis = self.camera(positions)
+        self._draw_floor(target)
+        if count:
+            self._draw_body(body, positions, strain)
+        else:
+            for collection in (self._shadow, self._faces):
+                collection.set_verts([])
+            self._springs.set_segments([])
+            self._masses.set_offsets(np.zeros((0, 2)))
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+    def _draw_body(self, body: Body, positions: np.ndarray, strain) -> None:
+        """Update the shadow, face, spring and mass collections for `positions` (N, 3) in m."""
+        # The shadow: every face cast along the light onto y = 0.
+        cast = positions - (positions[:, 1:2] / self._light[1]) * self._light
+        cast[:, 1] = 0.0
+        self._shadow.set_verts(self._to_pixels(self._to_camera(cast))[body.faces])
+
+        camera_points = self._to_camera(positions)  # (N, 3)
+        pixels = self._to_pixels(camera_points)  # (N, 2)
+        depth = camera_points[:, 2]
+        springs = np.arange(body.num_springs)
+        masses = np.arange(body.num_particles)
+        if self._style == "shaded" and len(body.faces):
+            quads = positions[body.faces]  # (F, 4, 3)
+            normals = np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])
+            normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+            centres = quads.mean(axis=1)
+            front = np.flatnonzero(((centres - self._eye) * normals).sum(axis=1) < 0)
+            # Painter's algorithm: the farthest visible face first.
+            order = front[np.argsort(-depth[body.faces[front]].mean(axis=1), kind="stable")]
+            intensity = self.ambient + self.diffuse * np.maximum(normals[order] @ self._light, 0)
+            self._faces.set_verts(pixels[body.faces[order]])
+            self._faces.set_facecolor(np.clip(np.outer(intensity, FACE), 0.0, 1.0))
+            if self.show_springs_on_shaded:
+                springs = np.unique(self._face_springs[front])
+                springs = springs[springs >= 0]
+                masses = np.unique(body.faces[front])
+            else:
+                springs = masses = np.zeros(0, dtype=np.int64)
+        else:
+            self._faces.set_verts([])
+
+        self._springs.set_segments(pixels[body.springs[springs]])
+        self._springs.set_linewidth(self._spring_width)
+        if self._spring_colors == "type":
+            self._springs.set_color(SPRING_TYPE_COLORS[body.spring_types[springs]])
+        else:
+            if strain is None:
+                ends = positions[body.springs]
+                strain = np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1) / body.rest_lengths - 1
+            strain = np.asarray(strain, dtype=np.float64)
+            if strain.shape != (body.num_springs,):
+                raise ValueError(f"strain must have shape ({body.num_springs},), got {strain.shape}")
+            self._springs.set_color(_strain_colors(strain[springs] / self.strain_range))
+
+        # Nearer masses are drawn bigger, as perspective would.
+        scale = self.distance / np.maximum(depth[masses], _NEAR)
+        self._masses.set_offsets(pixels[masses])
+        self._masses.set_sizes((self._mass_size * np.minimum(scale, 4.0)) ** 2)
+
+
+def _strain_colors(relative: np.ndarray) -> np.ndarray:
+    """(S,) strain over its full-colour range -> (S, 3) RGB: blue < 0 < red, grey at rest."""
+    t = np.clip(relative, -1.0, 1.0)[:, None]
+    rest, stretched, compressed = np.array([0.45, 0.45, 0.45]), np.array([0.85, 0.1, 0.1]), \
+        np.array([0.1, 0.3, 0.9])
+    return rest + np.where(t > 0, t * (stretched - rest), -t * (compressed - rest))
+
+
+def _clip_segments(segments: np.ndarray) -> np.ndarray:
+    """(L, 2, 3) camera-space segments cut to the part in front of the near plane; (K, 2, 3)."""
+    depth = segments[:, :, 2]
+    keep = (depth > _NEAR).any(axis=1)
+    segments, depth = segments[keep].copy(), depth[keep]
+    t = ((_NEAR - depth[:, 0]) / (depth[:, 1] - depth[:, 0] + 1e-300))[:, None]
+    crossing = segments[:, 0] + t * (segments[:, 1] - segments[:, 0])
+    behind = depth <= _NEAR
+    segments[behind[:, 0], 0] = crossing[behind[:, 0]]
+    segments[behind[:, 1], 1] = crossing[behind[:, 1]]
+    return segments
+
+
+def _clip_polygon(polygon: np.ndarray) -> np.ndarray:
+    """(M, 3) camera-space convex polygon cut to the near plane (Sutherland-Hodgman); (K, 3)."""
+    kept = []
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0)):
+        if a[2] > _NEAR:
+            kept.append(a)
+        if (a[2] > _NEAR) != (b[2] > _NEAR):
+            kept.append(a + (_NEAR - a[2]) / (b[2] - a[2]) * (b - a))
+    return np.array(kept).reshape(-1, 3)
+
+
+def tile_frames(frames, columns: int | None = None) -> np.ndarray:
+    """K (H, W, 3) uint8 frames tiled row by row into one image; blank (black) tiles pad the grid."""
+    frames = [np.asarray(frame) for frame in frames]
+    if not frames:
+        raise ValueError("tile_frames needs at least one frame")
+    shape = frames[0].shape
+    if any(frame.shape != shape for frame in frames):
+        raise ValueError("all frames must have the same shape")
+    columns = math.ceil(math.sqrt(len(frames))) if columns is None else int(columns)
+    if columns < 1:
+        raise ValueError(f"columns must be in [1, inf), got {columns!r}")
+    rows = math.ceil(len(frames) / columns)
+    height, width = shape[:2]
+    image = np.zeros((rows * height, columns * width) + shape[2:], dtype=frames[0].dtype)
+    for k, frame in enumerate(frames):
+        r, c = divmod(k, columns)
+        image[r * height:(r + 1) * height, c * width:(c + 1) * width] = frame
+    return image
