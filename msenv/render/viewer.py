@@ -1,0 +1,393 @@
+"""The interactive viewer (`msenv-view`), reproducing the seed program, and the env's human window.
+
+The seed was a C++/FLTK demo: buttons to create a cube or four attached cubes, clear the scene,
+show instructions, change the time step, the mass size and the spring thickness, and quit; sliders
+for the particle mass and the three spring constants. Here it is a matplotlib window: the scene is
+drawn by `Renderer` and shown with imshow, next to `matplotlib.widgets` buttons and sliders.
+
+All the behaviour is in `Viewer`'s methods; the buttons, sliders, keys and the animation timer only
+call them, so tests drive the viewer headless with the Agg backend.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.render.renderer import STYLES, Renderer
+
+__all__ = ["Viewer", "HumanWindow", "combine_bodies", "main", "TIME_STEP_FACTOR", "SIZE_FACTOR"]
+
+TIME_STEP_FACTOR = 2.0
+"""the time-step buttons multiply or divide dt by this"""
+SIZE_FACTOR = 1.25
+"""the mass-size and spring-thickness buttons multiply or divide them by this"""
+FRAME_SECONDS = 1.0 / 30.0
+"""simulated seconds per frame at the initial time step: the animation runs in real time at 30 fps"""
+
+# (name, button label, keys, Viewer method, description): the buttons, top to bottom.
+CONTROLS = (
+    ("cube", "Cube", ("c",), "add_cube", "create a cube in mid-air"),
+    ("four_cubes", "Four cubes", ("f",), "add_four_cubes", "create four attached cubes in mid-air"),
+    ("clear", "Clear", ("x",), "clear", "remove every body"),
+    ("instructions", "Instructions", ("i",), "toggle_instructions", "show / hide this list"),
+    ("faster", "Time step x2", ("+", "="), "faster",
+     f"multiply the time step by {TIME_STEP_FACTOR:g} (faster, less stable)"),
+    ("slower", "Time step /2", ("-",), "slower",
+     f"divide the time step by {TIME_STEP_FACTOR:g} (slower, more stable)"),
+    ("bigger_masses", "Masses +", ("m",), "bigger_masses",
+     f"draw the masses {SIZE_FACTOR:g} times bigger"),
+    ("smaller_masses", "Masses -", ("M",), "smaller_masses",
+     f"draw the masses {SIZE_FACTOR:g} times smaller"),
+    ("thicker_springs", "Springs +", ("t",), "thicker_springs",
+     f"draw the springs {SIZE_FACTOR:g} times thicker"),
+    ("thinner_springs", "Springs -", ("T",), "thinner_springs",
+     f"draw the springs {SIZE_FACTOR:g} times thinner"),
+    ("style", "View style", ("v",), "toggle_style", "switch between the springs and shaded views"),
+    ("quit", "Quit", ("q", "escape"), "quit", "close the viewer"),
+)
+
+# (name, label, low, high, PhysicsParams field, log10 scale): the sliders, top to bottom.
+SLIDERS = (
+    ("mass", "particle mass [kg]", 0.1, 10.0, "mass", False),
+    ("k_regular", "log10 k regular [N/m]", 1.0, 5.0, "k_regular", True),
+    ("k_face", "log10 k face [N/m]", 1.0, 5.0, "k_face", True),
+    ("k_diagonal", "log10 k diagonal [N/m]", 1.0, 5.0, "k_diagonal", True),
+    ("damping", "spring damping [N s/m]", 0.0, 50.0, "damping", False),
+    ("drag", "drag [N s/m]", 0.0, 5.0, "drag", False),
+)
+
+
+def instructions() -> str:
+    """The list of controls and their keyboard shortcuts, as shown by the Instructions button."""
+    lines = ["Controls (button: keys - what it does)", ""]
+    for _, label, keys, _, description in CONTROLS:
+        lines.append(f"{label}: {' or '.join(keys)} - {description}")
+    lines += ["", "Sliders: particle mass, the three spring constants (log scale), spring",
+              "damping and drag; they apply at once to every body in the scene."]
+    return "\n".join(lines)
+
+
+def combine_bodies(bodies) -> Body:
+    """One Body made of several separate ones (their indices offset); they do not collide."""
+    offsets = np.cumsum([0] + [body.num_particles for body in bodies[:-1]])
+    return Body(np.concatenate([body.positions for body in bodies]),
+                np.concatenate([body.springs + o for body, o in zip(bodies, offsets)]),
+                np.concatenate([body.spring_types for body in bodies]),
+                np.concatenate([body.cells + o for body, o in zip(bodies, offsets)]),
+                np.concatenate([body.faces + o for body, o in zip(bodies, offsets)]))
+
+
+class Viewer:
+    """The seed program's scene and controls in one matplotlib figure.
+
+    Arguments:
+        params: `PhysicsParams` of every body; the defaults when None.
+        style: the initial view style, one of STYLES.
+        seed: seed of the generator that places new bodies.
+        frame_size: (width, height) of the rendered scene in pixels.
+        cube_size: edge of a created cube in m (the four attached cubes use the same edge).
+
+    Each frame takes a fixed number of substeps (FRAME_SECONDS at the initial time step), so
+    the time-step buttons speed the animation up or slow it down, as in the seed.
+    """
+
+    def __init__(self, params: PhysicsParams | None = None, style: str = "springs",
+                 seed: int = 0, frame_size=(640, 480), cube_size: float = 1.0):
+        import matplotlib.pyplot as plt
+        from matplotlib.widgets import Button, Slider
+
+        self._plt = plt
+        self.params = PhysicsParams() if params is None else params
+        self.substeps_per_frame = max(1, int(round(FRAME_SECONDS / self.params.dt)))
+        self.cube_size = float(cube_size)
+        self._rng = np.random.default_rng(seed)
+        self.bodies: list[Body] = []
+        self.sim: Simulator | None = None
+        self.time = 0.0
+        self.closed = False
+        self._timer = None
+        self.renderer = Renderer(None, width=frame_size[0], height=frame_size[1], style=style)
+
+        self.figure = plt.figure("msenv viewer", figsize=(10.0, 6.6), dpi=100)
+        manager = self.figure.canvas.manager
+        if manager is not None and manager.key_press_handler_id is not None:
+            # matplotlib's default keys (f fullscreen, q quit, ...) would clash with ours.
+            self.figure.canvas.mpl_disconnect(manager.key_press_handler_id)
+        self._image_axes = self.figure.add_axes((0.17, 0.30, 0.82, 0.62))
+        self._image_axes.set_axis_off()
+        self._image = self._image_axes.imshow(self.renderer.render(), interpolation="nearest")
+        self._status = self.figure.text(0.17, 0.95, "", family="monospace", fontsize=9)
+        self._help = self.figure.text(0.58, 0.61, instructions(), ha="center", va="center",
+                                      family="monospace", fontsize=8, visible=False, zorder=10,
+                                      bbox=dict(boxstyle="round", facecolor="white", alpha=0.92))
+
+        self.buttons = {}
+        height, gap = 0.058, 0.018
+        for row, (name, label, _, method, _) in enumerate(CONTROLS):
+            axes = self.figure.add_axes((0.01, 0.93 - row * (height + gap) - height, 0.13, height))
+            button = Button(axes, label)
+            button.on_clicked(lambda event, method=method: getattr(self, method)())
+            self.buttons[name] = button
+        self._keys = {key: method for _, _, keys, method, _ in CONTROLS for key in keys}
+        self.figure.canvas.mpl_connect("key_press_event", self._on_key)
+
+        self.sliders = {}
+        for row, (name, label, low, high, field, log) in enumerate(SLIDERS):
+            axes = self.figure.add_axes((0.36, 0.25 - row * 0.042, 0.5, 0.03))
+            value = getattr(self.params, field)
+            slider = Slider(axes, label, low, high, valinit=np.log10(value) if log else value)
+            slider.on_changed(lambda value, field=field, log=log:
+                              self._set_param(field, 10.0 ** value if log else value))
+            self.sliders[name] = slider
+        self.figure.canvas.mpl_connect("close_event", lambda event: self._stop())
+        self.redraw()
+
+    # --------------------------------------------------------------------------- the scene
+    @property
+    def num_particles(self) -> int:
+        """Particles in the scene, over all bodies."""
+        return sum(body.num_particles for body in self.bodies)
+
+    def add_cube(self) -> Body:
+        """Create a cube in mid-air at a free spot; returns it (at its starting place)."""
+        return self._add(Body.cube(self.cube_size))
+
+    def add_four_cubes(self) -> Body:
+        """Create the seed's four attached cubes (2 x 1 x 2) in mid-air at a free spot."""
+        return self._add(Body.four_cubes(self.cube_size))
+
+    def clear(self) -> None:
+        """Remove every body."""
+        self.bodies, self.sim = [], None
+        self.renderer.set_body(None)
+        self.redraw()
+
+    def _free_offset(self, body: Body) -> np.ndarray:
+        """(3,) translation in m that puts `body` in mid-air, clear of the bodies already there."""
+        extent = body.positions.max(axis=0) - body.positions.min(axis=0)
+        boxes = []
+        if self.sim is not None:
+            start = 0
+            for other in self.bodies:
+                points = self.sim.x[0, start:start + other.num_particles]
+                boxes.append((points.min(axis=0), points.max(axis=0)))
+                start += other.num_particles
+        gap = 0.25 * self.cube_size
+        for _ in range(100):
+            low = np.array([self._rng.uniform(-1.5, 1.5), self._rng.uniform(1.0, 2.5),
+                            self._rng.uniform(-1.5, 1.5)]) * self.cube_size
+            high = low + extent
+            if all(np.any(high + gap < b_low) or np.any(b_high + gap < low)
+                   for b_low, b_high in boxes):
+                return low - body.positions.min(axis=0)
+        # A crowded scene: stack the new body above everything.
+        top = max(b_high[1] for _, b_high in boxes)
+        return np.array([0.0, top + gap, 0.0]) - body.positions.min(axis=0)
+
+    def _add(self, body: Body) -> Body:
+        """Put `body` into the scene at a free spot in mid-air, at rest; the others carry on."""
+        body = body.translated(self._free_offset(body))
+        if self.sim is None:
+            x, v = np.zeros((0, 3)), np.zeros((0, 3))
+        else:
+            x, v = self.sim.x[0], self.sim.v[0]
+        self.bodies.append(body)
+        combined = combine_bodies(self.bodies)
+        self.sim = Simulator(combined, self.params)
+        self.sim.reset(positions=np.concatenate([x, body.positions]),
+                       velocities=np.concatenate([v, np.zeros_like(body.positions)]))
+        self.renderer.set_body(combined)
+        self.redraw()
+        return body
+
+    # ------------------------------------------------------------------------------ physics
+    def step(self) -> None:
+        """Advance the physics by one frame (substeps_per_frame time steps) and redraw."""
+        if self.sim is not None:
+            self.sim.step(self.substeps_per_frame)
+            self.time += self.substeps_per_frame * self.params.dt
+        self.redraw()
+
+    def faster(self) -> None:
+        """Multiply the time step by TIME_STEP_FACTOR (the animation runs that much faster)."""
+        self._set_time_step(self.params.dt * TIME_STEP_FACTOR)
+
+    def slower(self) -> None:
+        """Divide the time step by TIME_STEP_FACTOR (the animation runs that much slower)."""
+        self._set_time_step(self.params.dt / TIME_STEP_FACTOR)
+
+    def _set_time_step(self, dt: float) -> None:
+        if dt <= 1.0:  # PhysicsParams' upper bound; beyond it the button does nothing
+            self._set_param("dt", dt)
+
+    def set_mass(self, mass: float) -> None:
+        """Set the mass of every particle in kg."""
+        self._set_param("mass", mass)
+
+    def set_stiffness(self, k_regular=None, k_face=None, k_diagonal=None) -> None:
+        """Set the spring constants in N/m by type; None keeps one."""
+        for field, value in [("k_regular", k_regular), ("k_face", k_face),
+                             ("k_diagonal", k_diagonal)]:
+            if value is not None:
+                self._set_param(field, value)
+
+    def set_damping(self, damping: float) -> None:
+        """Set the spring damping in N s/m."""
+        self._set_param("damping", damping)
+
+    def set_drag(self, drag: float) -> None:
+        """Set the viscous drag per particle in N s/m."""
+        self._set_param("drag", drag)
+
+    def _set_param(self, field: str, value: float) -> None:
+        """Change one PhysicsParams field for the scene and the bodies created later."""
+        self.params = self.params.replace(**{field: float(value)})
+        if self.sim is not None:
+            self.sim.update_params(**{field: float(value)})
+        self.redraw()
+
+    # ------------------------------------------------------------------------------ drawing
+    def bigger_masses(self) -> None:
+        """Draw the masses SIZE_FACTOR times bigger."""
+        self.renderer.mass_size *= SIZE_FACTOR
+        self.redraw()
+
+    def smaller_masses(self) -> None:
+        """Draw the masses SIZE_FACTOR times smaller."""
+        self.renderer.mass_size /= SIZE_FACTOR
+        self.redraw()
+
+    def thicker_springs(self) -> None:
+        """Draw the springs SIZE_FACTOR times thicker."""
+        self.renderer.spring_width *= SIZE_FACTOR
+        self.redraw()
+
+    def thinner_springs(self) -> None:
+        """Draw the springs SIZE_FACTOR times thinner."""
+        self.renderer.spring_width /= SIZE_FACTOR
+        self.redraw()
+
+    def toggle_style(self) -> None:
+        """Switch to the next view style (springs, shaded)."""
+        self.renderer.style = STYLES[(STYLES.index(self.renderer.style) + 1) % len(STYLES)]
+        self.redraw()
+
+    def toggle_instructions(self) -> bool:
+        """Show or hide the list of controls; returns whether it is shown."""
+        self._help.set_visible(not self._help.get_visible())
+        self.redraw()
+        return self._help.get_visible()
+
+    @property
+    def instructions_shown(self) -> bool:
+        """Whether the list of controls is on screen."""
+        return self._help.get_visible()
+
+    def redraw(self) -> None:
+        """Render the scene into the window and update the status line."""
+        if self.closed:
+            return
+        positions = None if self.sim is None else self.sim.x[0]
+        self._image.set_data(self.renderer.render(positions))
+        speed = self.substeps_per_frame * self.params.dt / FRAME_SECONDS
+        unstable = self.sim is not None and bool(self.sim.unstable[0])
+        self._status.set_text(
+            f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms ({speed:.3g}x real time)"
+            f"   bodies: {len(self.bodies)}   particles: {self.num_particles}"
+            + ("   UNSTABLE: clear (x) or lower the time step (-)" if unstable else ""))
+        self.figure.canvas.draw_idle()
+
+    def screenshot(self, path) -> Path:
+        """Save the whole viewer window (scene, buttons, sliders) as an image file; returns path."""
+        path = Path(path)
+        self.figure.savefig(path, dpi=self.figure.dpi)
+        return path
+
+    # ------------------------------------------------------------------------------ running
+    def _on_key(self, event) -> None:
+        method = self._keys.get(event.key)
+        if method is not None:
+            getattr(self, method)()
+
+    def run(self) -> None:
+        """Animate in real time (one step every FRAME_SECONDS) until the window is closed."""
+        self._timer = self.figure.canvas.new_timer(interval=int(round(1000 * FRAME_SECONDS)))
+        self._timer.add_callback(self.step)
+        self._timer.start()
+        self._plt.show()
+
+    def _stop(self) -> None:
+        if self._timer is not None:
+            self._timer.stop()
+            self._timer = None
+        self.closed = True
+
+    def quit(self) -> None:
+        """Stop the animation and close the window."""
+        self._stop()
+        self._plt.close(self.figure)
+
+
+class HumanWindow:
+    """A window showing an env's frames, for render_mode="human"."""
+
+    def __init__(self, title: str = "msenv"):
+        import matplotlib.pyplot as plt
+
+        self._plt = plt
+        self.figure = plt.figure(title)
+        self._axes = self.figure.add_axes((0.0, 0.0, 1.0, 1.0))
+        self._axes.set_axis_off()
+        self._image = None
+
+    def show(self, frame: np.ndarray) -> None:
+        """Display one (H, W, 3) uint8 frame and let the window process its events."""
+        if self._image is None:
+            self._image = self._axes.imshow(frame, interpolation="nearest")
+            height, width = frame.shape[:2]
+            self.figure.set_size_inches(width / self.figure.dpi, height / self.figure.dpi)
+            self._plt.show(block=False)
+        else:
+            self._image.set_data(frame)
+        self.figure.canvas.draw_idle()
+        self.figure.canvas.flush_events()
+
+    def close(self) -> None:
+        """Close the window."""
+        self._plt.close(self.figure)
+
+
+def main(argv=None) -> None:
+    """msenv-view: the interactive mass-spring viewer (or, headless, one screenshot of it)."""
+    parser = argparse.ArgumentParser(prog="msenv-view", description=main.__doc__,
+                                     epilog=instructions(),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--style", choices=STYLES, default="springs", help="initial view style")
+    parser.add_argument("--seed", type=int, default=0, help="seed for where new bodies appear")
+    parser.add_argument("--headless-screenshot", type=Path, metavar="PATH",
+                        help="without a display: add a cube and four cubes, simulate 1.5 s, "
+                             "save the window to PATH and exit")
+    args = parser.parse_args(argv)
+    if args.headless_screenshot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        viewer = Viewer(style=args.style, seed=args.seed)
+        viewer.add_cube()
+        viewer.add_four_cubes()
+        for _ in range(int(round(1.5 / FRAME_SECONDS))):
+            viewer.step()
+        print(f"wrote {viewer.screenshot(args.headless_screenshot)}")
+        viewer.quit()
+        return
+    viewer = Viewer(style=args.style, seed=args.seed)
+    viewer.add_cube()
+    viewer.run()
+
+
+if __name__ == "__main__":
+    main()
