@@ -155,6 +155,11 @@ class Body:
         """Number of springs of one type."""
         return int(np.count_nonzero(self.spring_types == spring_type))
 
+    def top_particles(self) -> np.ndarray:
+        """Indices of the particles at the body's highest rest height (its top layer)."""
+        heights = self.positions[:, 1]
+        return np.flatnonzero(np.isclose(heights, heights.max()))
+
     def translated(self, offset) -> "Body":
         """The same body with every rest position moved by `offset` (3,) in m."""
         return Body(self.positions + np.asarray(offset, dtype=np.float64), self.springs,

@@ -226,13 +226,19 @@ class Simulator:
         self._last_substeps = int(substeps)
 
     # -------------------------------------------------------------------------- named queries
-    def centroid(self) -> np.ndarray:
-        """(B, 3) mean particle position in m (particles share one mass: the centre of mass)."""
-        return self._x.mean(axis=0).T
+    def centroid(self, particles=None) -> np.ndarray:
+        """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
+        x = self._x if particles is None else self._x[particles]
+        return x.mean(axis=0).T
 
-    def centroid_velocity(self) -> np.ndarray:
-        """(B, 3) mean particle velocity in m/s."""
-        return self._v.mean(axis=0).T
+    def centroid_velocity(self, particles=None) -> np.ndarray:
+        """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
+        v = self._v if particles is None else self._v[particles]
+        return v.mean(axis=0).T
+
+    def max_speed(self) -> np.ndarray:
+        """(B,) speed of the fastest particle in m/s."""
+        return np.sqrt((self._v * self._v).sum(axis=1).max(axis=0))
 
     def lowest_height(self) -> np.ndarray:
         """(B,) height of the lowest particle in m (negative while it is in the floor)."""

@@ -1,0 +1,56 @@
+"""The single environment: the native vector environment with one body."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from msenv.envs.vector_env import MassSpringVectorEnv
+
+
+class MassSpringEnv(gym.Env):
+    """A Gymnasium Env over a `MassSpringVectorEnv` of one body (the dynamics live there)."""
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, task, render_mode: str | None = None, **kwargs):
+        if "max_episode_steps" in kwargs:
+            raise ValueError("max_episode_steps is set by gymnasium.make's TimeLimit for a single env")
+        self.vector = MassSpringVectorEnv(task, num_envs=1, render_mode=render_mode, **kwargs)
+        self.task = task
+        self.sim = self.vector.sim
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": self.vector.metadata["render_fps"]}
+        self.action_space = self.vector.single_action_space
+        self.observation_space = self.vector.single_observation_space
+
+    def reset(self, *, seed=None, options=None):
+        """Start an episode; `seed` seeds the env's generator (Gymnasium's convention)."""
+        super().reset(seed=seed)
+        self.vector._rngs[0] = self.np_random
+        obs, _ = self.vector.reset(options=options)
+        return obs[0], {}
+
+    def step(self, action):
+        """One control step; see the task for the reward terms in `info`."""
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        obs, rewards, terminated, truncated, infos = self.vector.step(action[None])
+        # An ended episode is reset by the caller, not by the vector env's autoreset.
+        self.vector._autoreset[:] = False
+        info = {key: value[0] for key, value in infos.items()
+                if not key.startswith("_") and key != "is_success"}
+        # Whether the episode succeeds if it ends here: the time limit is TimeLimit's.
+        info["is_success"] = bool(self.vector._success[0])
+        return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), info
+
+    def render(self):
+        """(H, W, 3) uint8 frame when render_mode is "rgb_array"."""
+        if self.render_mode is None:
+            return None
+        return self.vector.render_frame(0)
+
+    def close(self):
+        """Release the renderer."""
+        self.vector.close()

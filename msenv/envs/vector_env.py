@@ -1,0 +1,274 @@
+"""The native vector environment: B bodies in one Simulator, composed with a Task.
+
+The single environment (`MassSpringEnv`) is this class with B = 1: dynamics, observations and
+rewards are written once, here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.physics.params import check_range
+from msenv.tasks.base import Task, check_interval
+
+ACTION_MODES = ("stiffness", "force")
+FORCE_MODES = ("particle", "body")
+BODIES = ("cube", "four_cubes")
+OBSERVATION_LIMIT = 1.0e3
+"""bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
+UNSTABLE_PENALTY = 10.0
+
+
+def make_body(body: str, resolution: int, size: float) -> Body:
+    """The named body, its min corner at the origin."""
+    if body == "cube":
+        return Body.cube(size=size, resolution=resolution)
+    if body == "four_cubes":
+        if resolution != 1:
+            raise ValueError(f"resolution must be 1 for body='four_cubes', got {resolution!r}")
+        return Body.four_cubes(size=size)
+    raise ValueError(f"body must be one of {', '.join(map(repr, BODIES))}, got {body!r}")
+
+
+class MassSpringVectorEnv(VectorEnv):
+    """B mass-spring bodies stepped by one Simulator call; the task gives rewards and ends.
+
+    Observation (float32) of each env, in this order: the centroid (3, m), the centroid
+    velocity (3, m/s), every particle's position relative to the centroid (3N, m) and velocity
+    relative to the centroid velocity (3N, m/s), the spring constants mapped onto [-1, 1] like
+    the stiffness action (3), then the task's extras.
+    Autoreset follows Gymnasium's NEXT_STEP mode: the step after an episode ends resets that
+    env, ignores its action and returns its first observation with zero reward.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube",
+                 resolution: int = 1, size: float = 1.0, mass: float = 1.0,
+                 k_regular: float = 2000.0, k_face: float = 2000.0, k_diagonal: float = 2000.0,
+                 damping: float = 5.0, drag: float = 0.1, dt: float = 1e-3, substeps: int = 20,
+                 integrator: str = "semi-implicit", action_mode: str | None = None,
+                 force_mode: str | None = None, max_force: float | None = None,
+                 stiffness_range=(100.0, 20000.0), mass_range=None, stiffness_scale_range=None,
+                 max_episode_steps: int | None = None, arena_size: float = 20.0,
+                 render_mode: str | None = None, render_width: int = 480,
+                 render_height: int = 480):
+        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
+        if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
+        action_mode = task.default_action_mode if action_mode is None else action_mode
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {', '.join(map(repr, ACTION_MODES))}, "
+                             f"got {action_mode!r}")
+        force_mode = task.default_force_mode if force_mode is None else force_mode
+        if force_mode not in FORCE_MODES:
+            raise ValueError(f"force_mode must be one of {', '.join(map(repr, FORCE_MODES))}, "
+                             f"got {force_mode!r}")
+        if max_episode_steps is not None and (int(max_episode_steps) != max_episode_steps
+                                              or max_episode_steps < 1):
+            raise ValueError(
+                f"max_episode_steps must be an integer in [1, inf) or None, got {max_episode_steps!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        self.arena_size = check_range("arena_size", arena_size, 0.0, np.inf, False)
+        self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-9, 1e12)
+        if self.stiffness_range[0] == self.stiffness_range[1]:
+            raise ValueError(f"stiffness_range must have low < high, got {stiffness_range!r}")
+        self.mass_range = (None if mass_range is None
+                           else check_interval("mass_range", mass_range, 1e-9, 1e9))
+        self.stiffness_scale_range = (
+            None if stiffness_scale_range is None
+            else check_interval("stiffness_scale_range", stiffness_scale_range, 1e-9, 1e9))
+
+        # PhysicsParams validates the physical arguments and names any that is out of range.
+        params = PhysicsParams(mass=mass, k_regular=k_regular, k_face=k_face,
+                               k_diagonal=k_diagonal, damping=damping, drag=drag, dt=dt,
+                               integrator=integrator)
+        self.body = make_body(body, resolution, size)
+        self.num_envs = int(num_envs)
+        self.substeps = int(substeps)
+        self.control_dt = self.substeps * params.dt
+        self.action_mode = action_mode
+        self.force_mode = force_mode
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.render_size = (int(render_height), int(render_width))
+        self.sim = Simulator(self.body, params, num_envs=self.num_envs)
+        self.nominal_mass = params.mass
+        self.nominal_stiffness = np.array(params.stiffness)
+        self.max_force = (2.0 * params.mass * params.gravity if max_force is None
+                          else check_range("max_force", max_force, 0.0, np.inf, False))
+        self.task = task
+        task.bind(self.body, self.num_envs, self.control_dt, action_mode)
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_dt)}
+
+        n = self.body.num_particles
+        if action_mode == "stiffness":
+            action_size = 3
+        else:
+            action_size = 3 if force_mode == "body" else 3 * n
+        self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
+        extra_low, extra_high = task.extra_bounds()
+        state_size = 6 + 6 * n
+        low = np.concatenate([np.full(state_size, -OBSERVATION_LIMIT), np.full(3, -OBSERVATION_LIMIT),
+                              extra_low]).astype(np.float32)
+        high = np.concatenate([np.full(state_size, OBSERVATION_LIMIT), np.full(3, OBSERVATION_LIMIT),
+                               extra_high]).astype(np.float32)
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._obs_low, self._obs_high = low, high
+
+        self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        self._forces = np.zeros((self.num_envs, n, 3))
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._success = np.zeros(self.num_envs, dtype=bool)
+        self._renderer = None
+
+    # ------------------------------------------------------------------------------ episodes
+    def reset(self, *, seed=None, options=None):
+        """Reset every env (or those in options["reset_mask"]); env i is seeded with seed + i."""
+        mask = np.ones(self.num_envs, dtype=bool)
+        if options is not None and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"], dtype=bool)
+            if mask.shape != (self.num_envs,):
+                raise ValueError(f"options['reset_mask'] must have shape ({self.num_envs},)")
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or a list of {self.num_envs} ints")
+            for i in np.flatnonzero(mask):
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        self._reset_envs(np.flatnonzero(mask))
+        return self._observation(), {}
+
+    def _reset_envs(self, indices: np.ndarray) -> None:
+        """Start new episodes in the envs `indices` with their own generators."""
+        if indices.size == 0:
+            return
+        positions, velocities = [], []
+        for i in indices:
+            rng = self._rngs[i]
+            if self.mass_range is not None:
+                self._set_body_mass(i, rng.uniform(*self.mass_range))
+            scale = 1.0 if self.stiffness_scale_range is None else rng.uniform(*self.stiffness_scale_range)
+            self._set_body_stiffness(i, scale * self.nominal_stiffness)
+            x, v = self.task.initial_state(int(i), rng)
+            positions.append(x)
+            velocities.append(v)
+        self.sim.reset(indices, np.array(positions), np.array(velocities))
+        self._elapsed[indices] = 0
+        self._autoreset[indices] = False
+
+    def _set_body_mass(self, index: int, mass: float) -> None:
+        masses = self.sim.mass
+        masses[index] = mass
+        self.sim.set_mass(masses)
+
+    def _set_body_stiffness(self, index: int, stiffness: np.ndarray) -> None:
+        k = self.sim.stiffness
+        k[index] = stiffness
+        self.sim.set_stiffness(*k.T)
+
+    # -------------------------------------------------------------------------------- stepping
+    def step(self, actions):
+        """Apply (B, A) actions in [-1, 1] for one control step of `substeps` physics substeps."""
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError("actions must be finite (no NaN or inf)")
+        actions = np.clip(actions, -1.0, 1.0)
+        resetting = self._autoreset.copy()
+        self._apply(actions)
+        self.task.before_step(self.sim)
+        self.sim.step(self.substeps, forces=None if self.action_mode == "stiffness" else self._forces)
+        self._elapsed += 1
+
+        terms = self.task.reward_terms(self.sim, actions)
+        terminated, success = self.task.termination(self.sim)
+        unstable = self.sim.unstable
+        centroid = self.sim.centroid()
+        escaped = (np.abs(centroid[:, [0, 2]]).max(axis=1) > self.arena_size) | (
+            centroid[:, 1] > self.arena_size)
+        terms["unstable"] = -UNSTABLE_PENALTY * unstable
+        terminated = terminated | unstable | escaped
+        success = success & ~unstable & ~escaped
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.max_episode_steps is not None:
+            truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
+        self._success = success & ~resetting
+        for name in terms:
+            terms[name] = np.where(resetting, 0.0, terms[name])
+        rewards = sum(terms.values())
+        terminated &= ~resetting
+        truncated &= ~resetting
+        done = terminated | truncated
+
+        self._reset_envs(np.flatnonzero(resetting))
+        self._autoreset = done
+        infos = {f"reward_{name}": value for name, value in terms.items()}
+        infos["sim_unstable"] = unstable & ~resetting
+        infos["is_success"] = success & done
+        infos["_is_success"] = done
+        return self._observation(), rewards, terminated, truncated, infos
+
+    def _apply(self, actions: np.ndarray) -> None:
+        """Turn normalized actions into spring constants or external forces."""
+        if self.action_mode == "stiffness":
+            self.sim.set_stiffness(*self.stiffness_from_action(actions).T)
+        elif self.force_mode == "body":
+            self._forces[:] = (self.max_force * actions)[:, None, :]
+        else:
+            self._forces[:] = self.max_force * actions.reshape(self._forces.shape)
+
+    def stiffness_from_action(self, actions: np.ndarray) -> np.ndarray:
+        """(B, 3) spring constants in N/m: [-1, 1] mapped log-linearly onto stiffness_range."""
+        low, high = np.log(self.stiffness_range)
+        return np.exp(low + (np.asarray(actions) + 1.0) * 0.5 * (high - low))
+
+    def action_from_stiffness(self, stiffness) -> np.ndarray:
+        """The inverse of stiffness_from_action (not clipped)."""
+        low, high = np.log(self.stiffness_range)
+        return 2.0 * (np.log(stiffness) - low) / (high - low) - 1.0
+
+    def _observation(self) -> np.ndarray:
+        sim = self.sim
+        centroid = sim.centroid()
+        velocity = sim.centroid_velocity()
+        relative_x = (sim.x - centroid[:, None, :]).reshape(self.num_envs, -1)
+        relative_v = (sim.v - velocity[:, None, :]).reshape(self.num_envs, -1)
+        obs = np.concatenate([centroid, velocity, relative_x, relative_v,
+                              self.action_from_stiffness(sim.stiffness), self.task.extras(sim)],
+                             axis=1)
+        # Velocities are bounded by the instability check (max_substep_travel), relative
+        # positions by max_stretch and the arena; the clip is a guard, not a normal path.
+        return np.clip(obs, self._obs_low, self._obs_high).astype(np.float32)
+
+    # ------------------------------------------------------------------------------ rendering
+    def render(self):
+        """A tuple of (H, W, 3) uint8 frames, one per env, when render_mode is "rgb_array"."""
+        if self.render_mode is None:
+            return None
+        return tuple(self.render_frame(i) for i in range(self.num_envs))
+
+    def render_frame(self, index: int = 0) -> np.ndarray:
+        """(H, W, 3) uint8 frame of env `index`."""
+        if self._renderer is None:
+            from msenv.render import Renderer
+
+            height, width = self.render_size
+            self._renderer = Renderer(self.body, width=width, height=height)
+        return self._renderer.render(self.sim.x[index])
+
+    def close(self, **kwargs):
+        """Release the renderer (its figure is not registered with pyplot: dropping it frees it)."""
+        self._renderer = None

@@ -1,0 +1,76 @@
+"""The Task interface: what a task adds to the physics, for a batch of B environments.
+
+A task sets each episode's initial state, adds a few observation entries, and turns the
+simulator's named queries into reward terms and termination. It never touches integrator
+internals nor indexes particle arrays by hand (dm_control's Physics / Task split).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from msenv.physics import Body, Simulator
+
+
+class Task:
+    """Base class of the tasks; one instance serves all B environments of a vector env."""
+
+    default_action_mode = "force"
+    """"force" or "stiffness": the action mode when the env is made without one"""
+    default_force_mode = "particle"
+    """"particle" or "body": the force mode when the env is made without one"""
+    extra_names: tuple[str, ...] = ()
+    """names of the task's observation entries, appended after the particle state"""
+
+    def bind(self, body: Body, num_envs: int, control_dt: float, action_mode: str) -> None:
+        """Allocate per-environment state for `num_envs` environments of `body`."""
+        self.body = body
+        self.num_envs = num_envs
+        self.control_dt = control_dt
+        self.action_mode = action_mode
+
+    def initial_state(self, index: int, rng: np.random.Generator):
+        """Start episode of env `index`: return its (N, 3) positions m and velocities m/s."""
+        raise NotImplementedError
+
+    def before_step(self, sim: Simulator) -> None:
+        """Called before the physics substeps of an env step."""
+
+    def extras(self, sim: Simulator) -> np.ndarray:
+        """(B, len(extra_names)) the task's observation entries."""
+        return np.zeros((self.num_envs, 0))
+
+    def extra_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Low and high bounds of the extra entries, each (len(extra_names),)."""
+        return np.zeros(0), np.zeros(0)
+
+    def reward_terms(self, sim: Simulator, action: np.ndarray) -> dict[str, np.ndarray]:
+        """Reward terms, each (B,), after a step; `action` is the (B, A) action in [-1, 1]."""
+        raise NotImplementedError
+
+    def termination(self, sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
+        """(terminated, success), each (B,) bool, after a step.
+
+        `success` is whether the episode counts as a success if it ends now (by termination
+        or by the time limit)."""
+        raise NotImplementedError
+
+
+def random_rotation(rng: np.random.Generator, max_angle: float) -> np.ndarray:
+    """(3, 3) rotation by a uniform angle in [0, max_angle] rad about a random horizontal axis."""
+    heading = rng.uniform(0.0, 2 * np.pi)
+    axis = np.array([np.cos(heading), 0.0, np.sin(heading)])
+    angle = rng.uniform(0.0, max_angle)
+    cross = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+
+
+def check_interval(name: str, value, low: float, high: float) -> tuple[float, float]:
+    """`value` as a (lo, hi) pair with low <= lo <= hi <= high, or a ValueError naming it."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (low, high) pair, got {value!r}") from None
+    if not (low <= lo <= hi <= high):
+        raise ValueError(f"{name} must satisfy {low:g} <= low <= high <= {high:g}, got {value!r}")
+    return lo, hi

@@ -1,0 +1,75 @@
+"""HoldHeight: keep the body's centroid at a target height drawn per episode."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from msenv.tasks.base import Task, check_interval
+
+
+class HoldHeight(Task):
+    """Regulate the centroid height against gravity; the target is in the observation.
+
+    Reward terms per step (dt is the control step in s):
+    - `height`: -|centroid height - target| * dt (m s)
+    - `ctrl`: -ctrl_weight * mean(action^2) * dt
+    Success: the error stayed below `tolerance` (5 cm) over the last `hold_time` (1 s) of the
+    episode, judged when the time limit ends the episode. The body starts at rest on the floor.
+    """
+
+    default_action_mode = "force"
+    default_force_mode = "body"
+    extra_names = ("target_height", "height_error")
+
+    def __init__(self, target_range=None, ctrl_weight: float = 0.05, tolerance: float = 0.05,
+                 hold_time: float = 1.0):
+        self.target_range = target_range
+        if not float(ctrl_weight) >= 0.0:
+            raise ValueError(f"ctrl_weight must be in [0, inf), got {ctrl_weight!r}")
+        self.ctrl_weight = float(ctrl_weight)
+        if not float(tolerance) > 0.0:
+            raise ValueError(f"tolerance must be in (0, inf), got {tolerance!r}")
+        self.tolerance = float(tolerance)
+        if not float(hold_time) > 0.0:
+            raise ValueError(f"hold_time must be in (0, inf), got {hold_time!r}")
+        self.hold_time = float(hold_time)
+
+    def bind(self, body, num_envs, control_dt, action_mode):
+        super().bind(body, num_envs, control_dt, action_mode)
+        rest_height = body.positions[:, 1].mean() - body.positions[:, 1].min()
+        if self.target_range is None:
+            # Forces can lift the body; stiffness can only squash it on the floor (the range
+            # below is reachable within the default stiffness_range).
+            low, high = (1.6, 4.0) if action_mode == "force" else (0.7, 0.95)
+            self.range = (low * rest_height, high * rest_height)
+        else:
+            self.range = check_interval("target_range", self.target_range, 0.0, 100.0)
+        self.centre = body.positions.mean(axis=0)
+        self.bottom = body.positions[:, 1].min()
+        self.targets = np.zeros(num_envs)
+        self.hold_steps = max(1, round(self.hold_time / control_dt))
+        self.steps_within = np.zeros(num_envs, dtype=np.int64)
+
+    def initial_state(self, index, rng):
+        self.targets[index] = rng.uniform(*self.range)
+        self.steps_within[index] = 0
+        positions = self.body.positions - np.array([self.centre[0], self.bottom, self.centre[2]])
+        return positions, np.zeros_like(positions)
+
+    def extras(self, sim):
+        return np.stack([self.targets, self.targets - sim.centroid()[:, 1]], axis=1)
+
+    def extra_bounds(self):
+        return np.array([0.0, -1000.0]), np.array([100.0, 1000.0])
+
+    def reward_terms(self, sim, action):
+        error = np.abs(sim.centroid()[:, 1] - self.targets)
+        self.steps_within = np.where(error < self.tolerance, self.steps_within + 1, 0)
+        dt = self.control_dt
+        return {
+            "height": -error * dt,
+            "ctrl": -self.ctrl_weight * (action * action).mean(axis=1) * dt,
+        }
+
+    def termination(self, sim):
+        return np.zeros(self.num_envs, dtype=bool), self.steps_within >= self.hold_steps

@@ -1,0 +1,115 @@
+"""SoftLanding: a body dropped onto the floor must land softly, without bounce or collapse."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from msenv.tasks.base import Task, check_interval, random_rotation
+
+G = 9.81
+
+
+class SoftLanding(Task):
+    """Land a falling body softly: a small payload load, no bounce, no collapse, then rest.
+
+    The payload is the body's top layer of particles; its load is the upward acceleration
+    of that layer plus g, in g (1 at rest, 0 in free fall), from its mean velocity change
+    over each control step. The floor's own stiffness sets the bottom particles' impact; the
+    body's springs set what reaches the payload, and that is what the action controls.
+
+    Reward terms per step (dt is the control step in s):
+    - `impact`: -impact_weight * max(0, load - 1)^2 * dt
+    - `bounce`: -bounce_weight * max(0, centroid upward speed) * dt, once the body has touched
+    - `shape`: -shape_weight * mean |cell volume ratio - 1| * dt
+    - `settled`: +settle_bonus on the step it settles (success)
+    - `collapse`: -collapse_penalty on the step a cell falls below min_volume_ratio (failure)
+    """
+
+    default_action_mode = "stiffness"
+    extra_names = ("lowest_height", "payload_load")
+
+    def __init__(self, drop_height_range=(1.0, 2.0), max_tilt: float = 0.2,
+                 max_lateral_speed: float = 0.5, impact_weight: float = 1.0,
+                 bounce_weight: float = 5.0, shape_weight: float = 2.0,
+                 settle_bonus: float = 5.0, collapse_penalty: float = 10.0,
+                 min_volume_ratio: float = 0.3, settle_speed: float = 0.05,
+                 settle_shape_tolerance: float = 0.15):
+        self.drop_height_range = check_interval("drop_height_range", drop_height_range, 0.0, 100.0)
+        self.max_tilt = _non_negative("max_tilt", max_tilt)
+        self.max_lateral_speed = _non_negative("max_lateral_speed", max_lateral_speed)
+        self.impact_weight = _non_negative("impact_weight", impact_weight)
+        self.bounce_weight = _non_negative("bounce_weight", bounce_weight)
+        self.shape_weight = _non_negative("shape_weight", shape_weight)
+        self.settle_bonus = _non_negative("settle_bonus", settle_bonus)
+        self.collapse_penalty = _non_negative("collapse_penalty", collapse_penalty)
+        if not 0.0 <= min_volume_ratio < 1.0:
+            raise ValueError(f"min_volume_ratio must be in [0, 1), got {min_volume_ratio!r}")
+        self.min_volume_ratio = float(min_volume_ratio)
+        if not settle_speed > 0.0:
+            raise ValueError(f"settle_speed must be in (0, inf), got {settle_speed!r}")
+        self.settle_speed = float(settle_speed)
+        if not 0.0 < settle_shape_tolerance < 1.0:
+            raise ValueError(
+                f"settle_shape_tolerance must be in (0, 1), got {settle_shape_tolerance!r}")
+        self.settle_shape_tolerance = float(settle_shape_tolerance)
+
+    def bind(self, body, num_envs, control_dt, action_mode):
+        super().bind(body, num_envs, control_dt, action_mode)
+        self.payload = body.top_particles()
+        self.centre = body.positions.mean(axis=0)
+        self.touched = np.zeros(num_envs, dtype=bool)
+        self.payload_velocity = np.zeros(num_envs)
+        self.load = np.zeros(num_envs)
+
+    def initial_state(self, index, rng):
+        rotation = random_rotation(rng, self.max_tilt)
+        shape = (self.body.positions - self.centre) @ rotation.T
+        height = rng.uniform(*self.drop_height_range)
+        positions = shape + np.array([0.0, height - shape[:, 1].min(), 0.0])
+        heading = rng.uniform(0.0, 2 * np.pi)
+        speed = rng.uniform(0.0, self.max_lateral_speed)
+        velocity = speed * np.array([np.cos(heading), 0.0, np.sin(heading)])
+        self.touched[index] = False
+        self.payload_velocity[index] = 0.0
+        self.load[index] = 0.0
+        return positions, np.broadcast_to(velocity, positions.shape)
+
+    def before_step(self, sim):
+        self.payload_velocity = sim.centroid_velocity(self.payload)[:, 1]
+
+    def extras(self, sim):
+        return np.stack([sim.lowest_height(), self.load], axis=1)
+
+    def extra_bounds(self):
+        return np.array([-1.0, -100.0]), np.array([100.0, 100.0])
+
+    def reward_terms(self, sim, action):
+        dt = self.control_dt
+        after = sim.centroid_velocity(self.payload)[:, 1]
+        self.load = (after - self.payload_velocity) / (dt * G) + 1.0
+        self.touched |= sim.lowest_height() < 0.0
+        rising = np.maximum(sim.centroid_velocity()[:, 1], 0.0) * self.touched
+        shape_error = np.abs(sim.volume_ratio() - 1.0).mean(axis=1)
+        terminated, success = self.termination(sim)
+        return {
+            "impact": -self.impact_weight * np.maximum(self.load - 1.0, 0.0) ** 2 * dt,
+            "bounce": -self.bounce_weight * rising * dt,
+            "shape": -self.shape_weight * shape_error * dt,
+            "settled": self.settle_bonus * success,
+            "collapse": -self.collapse_penalty * (terminated & ~success),
+        }
+
+    def termination(self, sim):
+        ratios = sim.volume_ratio()
+        collapsed = ratios.min(axis=1) < self.min_volume_ratio
+        settled = (self.touched & (sim.max_speed() < self.settle_speed)
+                   & (np.abs(ratios - 1.0).max(axis=1) < self.settle_shape_tolerance)
+                   & ~collapsed)
+        return collapsed | settled, settled
+
+
+def _non_negative(name: str, value) -> float:
+    value = float(value)
+    if not value >= 0.0:
+        raise ValueError(f"{name} must be in [0, inf), got {value!r}")
+    return value

@@ -1,0 +1,188 @@
+"""Every registered env passes the checkers, is deterministic, and its vector env is exact."""
+
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import msenv  # noqa: F401  (registers the ids)
+
+IDS = ["msenv/SoftLanding-v0", "msenv/HoldHeight-v0"]
+MODES = ["stiffness", "force"]
+CASES = [(env_id, mode) for env_id in IDS for mode in MODES]
+
+
+@pytest.mark.parametrize("env_id, mode", CASES)
+def test_gymnasium_check_env_passes_without_warnings(env_id, mode):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id, action_mode=mode).unwrapped)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_body_force_mode_and_four_cubes_pass_check_env(env_id):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id, action_mode="force", force_mode="body",
+                           body="four_cubes").unwrapped)
+
+
+@pytest.mark.parametrize("env_id, mode", CASES)
+def test_stable_baselines3_check_env_passes(env_id, mode):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(gym.make(env_id, action_mode=mode), warn=True)
+
+
+def rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    trajectory = [obs]
+    for action in actions:
+        obs, reward, terminated, truncated, _ = env.step(action)
+        trajectory.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            trajectory.append(obs)
+    return np.array(trajectory)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_same_seed_and_actions_give_the_same_trajectory(env_id):
+    env = gym.make(env_id)
+    actions = np.random.default_rng(0).uniform(-1, 1, (60,) + env.action_space.shape)
+    first = rollout(env, 7, actions)
+    again = rollout(gym.make(env_id), 7, actions)
+    other = rollout(env, 8, actions)
+    np.testing.assert_array_equal(first, again)
+    assert not np.allclose(first[0], other[0])
+
+
+@pytest.mark.parametrize("env_id, mode", CASES)
+def test_vector_env_equals_single_envs_across_autoresets(env_id, mode):
+    num_envs, steps, seed = 3, 300, 11  # past the 250-step time limit
+    vector = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                          action_mode=mode)
+    singles = [gym.make(env_id, action_mode=mode) for _ in range(num_envs)]
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (steps, num_envs) + singles[0].action_space.shape)
+    obs, _ = vector.reset(seed=seed)
+    for i, env in enumerate(singles):
+        np.testing.assert_allclose(obs[i], env.reset(seed=seed + i)[0], rtol=0, atol=1e-6)
+    ended = np.zeros(num_envs, dtype=bool)
+    episodes = 0
+    for t in range(steps):
+        obs, rewards, terminated, truncated, _ = vector.step(actions[t])
+        for i, env in enumerate(singles):
+            if ended[i]:  # NEXT_STEP: this step reset env i and ignored its action
+                single_obs, _ = env.reset()
+                single = (single_obs, 0.0, False, False)
+            else:
+                single = env.step(actions[t, i])[:4]
+            np.testing.assert_allclose(obs[i], single[0], rtol=0, atol=1e-6)
+            assert rewards[i] == pytest.approx(single[1], abs=1e-9)
+            assert (terminated[i], truncated[i]) == (single[2], single[3])
+        ended = terminated | truncated
+        episodes += ended.sum()
+    assert episodes >= num_envs
+
+
+@pytest.mark.parametrize("env_id, mode", CASES)
+def test_reward_terms_sum_to_the_reward_and_observations_stay_in_space(env_id, mode):
+    env = gym.make(env_id, action_mode=mode)
+    obs, _ = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+    for _ in range(100):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs)
+        terms = [value for key, value in info.items() if key.startswith("reward_")]
+        assert len(terms) >= 2
+        assert sum(terms) == pytest.approx(reward, abs=1e-12)
+        assert "sim_unstable" in info and "is_success" in info
+        if terminated or truncated:
+            obs, _ = env.reset()
+
+
+def test_vector_infos_carry_reward_terms_and_success_masks():
+    vector = gym.make_vec("msenv/HoldHeight-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    vector.reset(seed=0)
+    _, rewards, _, _, infos = vector.step(vector.action_space.sample())
+    total = sum(value for key, value in infos.items() if key.startswith("reward_"))
+    np.testing.assert_allclose(total, rewards, atol=1e-12)
+    assert infos["_is_success"].shape == (4,) and not infos["_is_success"].any()
+
+
+def test_make_without_importing_msenv_first():
+    code = ("import gymnasium as gym; env = gym.make('msenv:msenv/HoldHeight-v0'); "
+            "print(env.reset(seed=0)[0].shape)")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert out.stdout.strip() == "(59,)"
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(body="sphere"), "body"), (dict(resolution=0), "resolution"),
+        (dict(mass=-1.0), "mass"), (dict(k_face=-5.0), "k_face"), (dict(dt=0.0), "dt"),
+        (dict(damping=-1.0), "damping"), (dict(drag=-1.0), "drag"),
+        (dict(substeps=0), "substeps"), (dict(integrator="leapfrog"), "integrator"),
+        (dict(action_mode="torque"), "action_mode"), (dict(force_mode="joint"), "force_mode"),
+        (dict(stiffness_range=(10.0, 1.0)), "stiffness_range"),
+        (dict(mass_range=(-1.0, 2.0)), "mass_range"),
+        (dict(stiffness_scale_range=(2.0, 1.0)), "stiffness_scale_range"),
+        (dict(max_force=0.0), "max_force"), (dict(render_mode="window"), "render_mode"),
+        (dict(drop_height_range=(2.0, 1.0)), "drop_height_range"),
+    ],
+)
+def test_invalid_arguments_are_named_at_construction(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("msenv/SoftLanding-v0", **kwargs)
+
+
+def test_hold_height_rejects_a_bad_target_range():
+    with pytest.raises(ValueError, match="target_range"):
+        gym.make("msenv/HoldHeight-v0", target_range=(3.0, 1.0))
+
+
+def test_an_unstable_simulation_terminates_with_a_penalty_and_finite_observations():
+    env = gym.make("msenv/SoftLanding-v0", k_regular=1e7, k_face=1e7, k_diagonal=1e7,
+                   action_mode="force")
+    env.reset(seed=0)
+    obs, reward, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert info["sim_unstable"] and terminated
+    assert info["reward_unstable"] < 0 and reward <= info["reward_unstable"]
+    assert np.isfinite(obs).all() and env.observation_space.contains(obs)
+    assert not info["is_success"]
+
+
+def test_domain_randomization_draws_mass_and_stiffness_per_episode():
+    env = gym.make("msenv/HoldHeight-v0", mass_range=(0.5, 2.0), stiffness_scale_range=(0.5, 2.0))
+    masses, stiffness = set(), set()
+    for seed in range(5):
+        env.reset(seed=seed)
+        masses.add(float(env.unwrapped.sim.mass[0]))
+        stiffness.add(float(env.unwrapped.sim.stiffness[0, 0]))
+        assert 0.5 <= env.unwrapped.sim.mass[0] <= 2.0
+    assert len(masses) == 5 and len(stiffness) == 5
+
+
+def test_stiffness_action_maps_log_linearly_onto_the_range():
+    env = gym.make("msenv/SoftLanding-v0", stiffness_range=(100.0, 10000.0))
+    env.reset(seed=0)
+    env.step(np.array([-1.0, 0.0, 1.0]))
+    np.testing.assert_allclose(env.unwrapped.sim.stiffness[0], [100.0, 1000.0, 10000.0])
+
+
+def test_hold_height_force_mode_lifts_the_body():
+    env = gym.make("msenv/HoldHeight-v0")
+    env.reset(seed=0)
+    start = env.unwrapped.sim.centroid()[0, 1]
+    for _ in range(25):  # full upward force: 2 g per particle, net 1 g up, for 0.5 s
+        env.step(np.array([0.0, 1.0, 0.0]))
+    # g t^2 / 2 less a little drag (0.1 N s/m per particle)
+    assert env.unwrapped.sim.centroid()[0, 1] - start == pytest.approx(9.81 * 0.5**2 / 2, rel=0.03)
