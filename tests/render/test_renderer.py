@@ -1,0 +1,113 @@
+"""The renderer: frame format, faithfulness to the state, determinism, and no side effects."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.render import Renderer, tile_frames, write_gif
+from msenv.render.renderer import FLOOR, GRID, SHADOW, SKY
+
+SIZE = 160  # small frames keep the tests fast; the geometry does not depend on the size
+
+
+def body_mask(frame, tolerance=40):
+    """(H, W) bool: pixels that are none of the scene's background colours."""
+    backgrounds = 255 * np.array([SKY, FLOOR, GRID, SHADOW])
+    distance = np.abs(frame[:, :, None, :].astype(float) - backgrounds).max(axis=-1)
+    return distance.min(axis=-1) > tolerance
+
+
+@pytest.fixture
+def falling_cube():
+    body = Body.cube().translated((-0.5, 1.5, -0.5))
+    return Simulator(body, PhysicsParams())
+
+
+@pytest.mark.parametrize("style", ["springs", "shaded"])
+@pytest.mark.parametrize("spring_colors", ["type", "strain"])
+def test_frame_is_height_width_rgb_uint8(falling_cube, style, spring_colors):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE // 2, style=style,
+                        spring_colors=spring_colors)
+    frame = renderer.render(falling_cube.x[0])
+    assert frame.shape == (SIZE // 2, SIZE, 3)
+    assert frame.dtype == np.uint8
+
+
+def test_identical_states_give_identical_frames(falling_cube):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE, style="shaded")
+    first = renderer.render(falling_cube.x[0])
+    renderer.render(falling_cube.x[0] + 0.3)
+    again = renderer.render(falling_cube.x[0].copy())
+    other = Renderer(falling_cube.body, width=SIZE, height=SIZE, style="shaded")
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, other.render(falling_cube.x[0]))
+
+
+def test_frame_changes_when_state_changes(falling_cube):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE)
+    before = renderer.render(falling_cube.x[0])
+    falling_cube.step(100)
+    assert not np.array_equal(before, renderer.render(falling_cube.x[0]))
+
+
+def test_body_moves_down_the_image_as_it_falls(falling_cube):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE, style="shaded")
+    rows = []
+    for _ in range(3):
+        mask = body_mask(renderer.render(falling_cube.x[0]))
+        rows.append(np.nonzero(mask)[0].mean())
+        falling_cube.step(200)  # 0.2 s
+    assert rows[0] < rows[1] < rows[2]
+
+
+def test_shaded_view_fills_more_pixels_than_springs_view(falling_cube):
+    springs = Renderer(falling_cube.body, width=SIZE, height=SIZE, style="springs")
+    shaded = Renderer(falling_cube.body, width=SIZE, height=SIZE, style="shaded")
+    wire_pixels = body_mask(springs.render(falling_cube.x[0])).sum()
+    shaded_pixels = body_mask(shaded.render(falling_cube.x[0])).sum()
+    assert shaded_pixels > wire_pixels
+
+
+def test_rendering_leaves_the_simulator_state_unchanged(falling_cube):
+    falling_cube.step(300)
+    x, v, time = falling_cube.x.copy(), falling_cube.v.copy(), falling_cube.time
+    for style in ("springs", "shaded"):
+        renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE, style=style,
+                            spring_colors="strain")
+        renderer.render(falling_cube.x[0], strain=falling_cube.spring_strain()[0])
+    np.testing.assert_array_equal(falling_cube.x, x)
+    np.testing.assert_array_equal(falling_cube.v, v)
+    np.testing.assert_array_equal(falling_cube.time, time)
+
+
+def test_empty_scene_renders_the_floor():
+    frame = Renderer(None, width=SIZE, height=SIZE).render()
+    assert frame.shape == (SIZE, SIZE, 3)
+    assert not body_mask(frame).any()
+
+
+def test_wrong_positions_shape_is_an_error(falling_cube):
+    with pytest.raises(ValueError, match="positions must have shape"):
+        Renderer(falling_cube.body, width=SIZE, height=SIZE).render(np.zeros((3, 3)))
+
+
+def test_tile_frames_lays_frames_out_in_a_grid():
+    frames = [np.full((4, 6, 3), k, dtype=np.uint8) for k in range(1, 6)]
+    image = tile_frames(frames)
+    assert image.shape == (2 * 4, 3 * 6, 3)  # 3 columns, 2 rows, one blank tile
+    assert image[0, 0, 0] == 1 and image[0, 6, 0] == 2 and image[4, 0, 0] == 4
+    assert tile_frames(frames, columns=5).shape == (4, 30, 3)
+
+
+def test_write_gif_stores_every_frame(tmp_path, falling_cube):
+    renderer = Renderer(falling_cube.body, width=64, height=48)
+    frames = []
+    for _ in range(4):
+        frames.append(renderer.render(falling_cube.x[0]))
+        falling_cube.step(50)
+    path = write_gif(frames, tmp_path / "fall.gif", fps=25)
+    with Image.open(path) as gif:
+        assert gif.format == "GIF"
+        assert gif.n_frames == 4
+        assert gif.size == (64, 48)
