@@ -186,3 +186,21 @@ def test_hold_height_force_mode_lifts_the_body():
         env.step(np.array([0.0, 1.0, 0.0]))
     # g t^2 / 2 less a little drag (0.1 N s/m per particle)
     assert env.unwrapped.sim.centroid()[0, 1] - start == pytest.approx(9.81 * 0.5**2 / 2, rel=0.03)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_rgb_array_rendering_passes_check_env(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    assert env.metadata["render_fps"] == 50
+
+
+def test_vector_env_renders_one_frame_per_env():
+    vector = gym.make_vec("msenv/SoftLanding-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                          render_mode="rgb_array", render_width=160, render_height=120)
+    vector.reset(seed=0)
+    frames = vector.render()
+    assert len(frames) == 2 and frames[0].shape == (120, 160, 3)
