@@ -38,6 +38,7 @@ _NEAR = 0.05  # m: the camera's near plane; floor geometry closer than this is c
 _FLOOR_EXTENT = 40.0  # m: half-width of the floor square around the camera's target
 _GRID_EXTENT = 6.0  # m: half-width of the drawn grid around the target
 _GRID_SPACING = 0.5  # m
+_STRAIN_LEVELS = 8  # strain colours per sign: strains are binned so that each bin is one path
 _FIT_MARGIN = 1.15  # the body's bounding sphere fills at most 1 / margin of the field of view
 # The four edges and two diagonals of a quad face, as corner pairs.
 _QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
@@ -245,9 +246,7 @@ class Renderer:
                       np.stack([np.full(count, x1), 0 * zs, zs], 1)], 1),
         ])  # (L, 2, 3)
         segments = self._to_pixels(_clip_segments(self._to_camera(ends)))  # (K, 2, 2)
-        # One polyline broken by NaN rows draws as one path: far cheaper than K paths.
-        breaks = np.full((len(segments), 1, 2), np.nan)
-        self._grid.set_segments([np.concatenate([segments, breaks], axis=1).reshape(-1, 2)])
+        self._grid.set_segments([_broken_polyline(segments)])
 
     # -------------------------------------------------------------------------------- render
     def render(self, positions=None, strain=None) -> np.ndarray:
@@ -278,10 +277,16 @@ class Renderer:
 
     def _draw_body(self, body: Body, positions: np.ndarray, strain) -> None:
         """Update the shadow, face, spring and mass collections for `positions` (N, 3) in m."""
-        # The shadow: every face cast along the light onto y = 0.
+        # The shadow: the faces lit from the light's side cast along it onto y = 0. They all land
+        # with one orientation, so as sub-paths of a single polygon (broken by NaN rows) their
+        # nonzero-winding fill is their union, drawn as one path.
         cast = positions - (positions[:, 1:2] / self._light[1]) * self._light
         cast[:, 1] = 0.0
-        self._shadow.set_verts(self._to_pixels(self._to_camera(cast))[body.faces])
+        quads = positions[body.faces]  # (F, 4, 3)
+        normals = np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])  # (F, 3)
+        lit = body.faces[normals @ self._light > 0]
+        shadow = self._to_pixels(self._to_camera(cast))[lit]  # (K, 4, 2)
+        self._shadow.set_verts([_broken_polyline(shadow)] if len(lit) else [])
 
         camera_points = self._to_camera(positions)  # (N, 3)
         pixels = self._to_pixels(camera_points)  # (N, 2)
@@ -289,8 +294,6 @@ class Renderer:
         springs = np.arange(body.num_springs)
         masses = np.arange(body.num_particles)
         if self._style == "shaded" and len(body.faces):
-            quads = positions[body.faces]  # (F, 4, 3)
-            normals = np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])
             normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
             centres = quads.mean(axis=1)
             front = np.flatnonzero(((centres - self._eye) * normals).sum(axis=1) < 0)
@@ -308,10 +311,10 @@ class Renderer:
         else:
             self._faces.set_verts([])
 
-        self._springs.set_segments(pixels[body.springs[springs]])
         self._springs.set_linewidth(self._spring_width)
         if self._spring_colors == "type":
-            self._springs.set_color(SPRING_TYPE_COLORS[body.spring_types[springs]])
+            groups = body.spring_types[springs]
+            colors = SPRING_TYPE_COLORS
         else:
             if strain is None:
                 ends = positions[body.springs]
@@ -319,7 +322,14 @@ class Renderer:
             strain = np.asarray(strain, dtype=np.float64)
             if strain.shape != (body.num_springs,):
                 raise ValueError(f"strain must have shape ({body.num_springs},), got {strain.shape}")
-            self._springs.set_color(_strain_colors(strain[springs] / self.strain_range))
+            relative = np.clip(strain[springs] / self.strain_range, -1.0, 1.0)
+            groups = np.rint((relative + 1.0) * _STRAIN_LEVELS).astype(np.int64)
+            colors = _strain_colors(np.arange(2 * _STRAIN_LEVELS + 1) / _STRAIN_LEVELS - 1.0)
+        # One NaN-broken polyline per colour: a few paths instead of one per spring.
+        segments = pixels[body.springs[springs]]  # (K, 2, 2)
+        used = np.unique(groups)
+        self._springs.set_segments([_broken_polyline(segments[groups == g]) for g in used])
+        self._springs.set_color(colors[used])
 
         # Nearer masses are drawn bigger, as perspective would.
         scale = self.distance / np.maximum(depth[masses], _NEAR)
@@ -328,11 +338,17 @@ class Renderer:
 
 
 def _strain_colors(relative: np.ndarray) -> np.ndarray:
-    """(S,) strain over its full-colour range -> (S, 3) RGB: blue < 0 < red, grey at rest."""
+    """(K,) strain over its full-colour range -> (K, 3) RGB: blue < 0 < red, grey at rest."""
     t = np.clip(relative, -1.0, 1.0)[:, None]
     rest, stretched, compressed = np.array([0.45, 0.45, 0.45]), np.array([0.85, 0.1, 0.1]), \
         np.array([0.1, 0.3, 0.9])
     return rest + np.where(t > 0, t * (stretched - rest), -t * (compressed - rest))
+
+
+def _broken_polyline(pieces: np.ndarray) -> np.ndarray:
+    """(K, M, 2) separate polylines or polygons -> one (K * (M + 1), 2) path broken by NaN rows."""
+    breaks = np.full((len(pieces), 1, 2), np.nan)
+    return np.concatenate([pieces, breaks], axis=1).reshape(-1, 2)
 
 
 def _clip_segments(segments: np.ndarray) -> np.ndarray:
