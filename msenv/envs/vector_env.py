@@ -54,7 +54,7 @@ class MassSpringVectorEnv(VectorEnv):
                  damping: float = 5.0, drag: float = 0.1, dt: float = 1e-3, substeps: int = 20,
                  integrator: str = "semi-implicit", action_mode: str | None = None,
                  force_mode: str | None = None, max_force: float | None = None,
-                 stiffness_range=(100.0, 20000.0), mass_range=None, stiffness_scale_range=None,
+                 stiffness_range=None, mass_range=None, stiffness_scale_range=None,
                  max_episode_steps: int | None = None, arena_size: float = 20.0,
                  render_mode: str | None = None, render_width: int = 480,
                  render_height: int = 480):
@@ -78,6 +78,7 @@ class MassSpringVectorEnv(VectorEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
         self.arena_size = check_range("arena_size", arena_size, 0.0, np.inf, False)
+        stiffness_range = task.default_stiffness_range if stiffness_range is None else stiffness_range
         self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-9, 1e12)
         if self.stiffness_range[0] == self.stiffness_range[1]:
             raise ValueError(f"stiffness_range must have low < high, got {stiffness_range!r}")

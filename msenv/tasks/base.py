@@ -19,6 +19,8 @@ class Task:
     """"force" or "stiffness": the action mode when the env is made without one"""
     default_force_mode = "particle"
     """"particle" or "body": the force mode when the env is made without one"""
+    default_stiffness_range = (100.0, 20000.0)
+    """(low, high) N/m that the stiffness action spans when the env is made without one"""
     extra_names: tuple[str, ...] = ()
     """names of the task's observation entries, appended after the particle state"""
 

@@ -204,3 +204,15 @@ def test_vector_env_renders_one_frame_per_env():
     vector.reset(seed=0)
     frames = vector.render()
     assert len(frames) == 2 and frames[0].shape == (120, 160, 3)
+
+
+def test_hold_height_stiffness_targets_are_reachable_on_the_floor():
+    env = gym.make("msenv/HoldHeight-v0", action_mode="stiffness")
+    low, high = env.unwrapped.task.range
+    heights = []
+    for action in (-1.0, 1.0):
+        env.reset(seed=0)
+        for _ in range(200):
+            env.step(np.full(3, action))
+        heights.append(env.unwrapped.sim.centroid()[0, 1])
+    assert heights[0] <= low + 0.05 and heights[1] >= high
