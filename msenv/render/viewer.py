@@ -103,6 +103,8 @@ class Viewer:
         self._plt = plt
         self.params = PhysicsParams() if params is None else params
         self.substeps_per_frame = max(1, int(round(FRAME_SECONDS / self.params.dt)))
+        # Wall-clock seconds per frame: the simulated time of a frame at the initial time step.
+        self.frame_interval = self.substeps_per_frame * self.params.dt
         self.cube_size = float(cube_size)
         self._rng = np.random.default_rng(seed)
         self.bodies: list[Body] = []
@@ -122,7 +124,7 @@ class Viewer:
         self._image = self._image_axes.imshow(self.renderer.render(), interpolation="nearest")
         self._status = self.figure.text(0.17, 0.95, "", family="monospace", fontsize=9)
         self._help = self.figure.text(0.58, 0.61, instructions(), ha="center", va="center",
-                                      family="monospace", fontsize=8, visible=False, zorder=10,
+                                      multialignment="left", family="monospace", fontsize=8, visible=False, zorder=10,
                                       bbox=dict(boxstyle="round", facecolor="white", alpha=0.92))
 
         self.buttons = {}
@@ -293,7 +295,7 @@ class Viewer:
             return
         positions = None if self.sim is None else self.sim.x[0]
         self._image.set_data(self.renderer.render(positions))
-        speed = self.substeps_per_frame * self.params.dt / FRAME_SECONDS
+        speed = self.substeps_per_frame * self.params.dt / self.frame_interval
         unstable = self.sim is not None and bool(self.sim.unstable[0])
         self._status.set_text(
             f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms ({speed:.3g}x real time)"
@@ -314,8 +316,8 @@ class Viewer:
             getattr(self, method)()
 
     def run(self) -> None:
-        """Animate in real time (one step every FRAME_SECONDS) until the window is closed."""
-        self._timer = self.figure.canvas.new_timer(interval=int(round(1000 * FRAME_SECONDS)))
+        """Animate in real time (one step every frame_interval) until the window is closed."""
+        self._timer = self.figure.canvas.new_timer(interval=int(round(1000 * self.frame_interval)))
         self._timer.add_callback(self.step)
         self._timer.start()
         self._plt.show()

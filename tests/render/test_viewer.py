@@ -157,3 +157,18 @@ def test_screenshot_is_saved(viewer, tmp_path):
     with Image.open(path) as image:
         assert image.format == "PNG"
         assert image.size == (1000, 660)
+
+
+def test_human_window_shows_frames_and_closes():
+    import matplotlib.pyplot as plt
+
+    from msenv.render.viewer import HumanWindow
+
+    window = HumanWindow()
+    frame = np.zeros((48, 64, 3), dtype=np.uint8)
+    window.show(frame)
+    window.show(frame + 100)
+    np.testing.assert_array_equal(window._image.get_array(), frame + 100)
+    number = window.figure.number
+    window.close()
+    assert not plt.fignum_exists(number)
