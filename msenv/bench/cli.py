@@ -8,7 +8,7 @@ import os
 import platform
 from pathlib import Path
 
-SECTIONS = ("physics",)
+SECTIONS = ("physics", "render")
 
 
 def machine() -> dict:

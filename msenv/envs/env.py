@@ -11,12 +11,17 @@ from msenv.envs.vector_env import MassSpringVectorEnv
 class MassSpringEnv(gym.Env):
     """A Gymnasium Env over a `MassSpringVectorEnv` of one body (the dynamics live there)."""
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["human", "rgb_array"]}
 
     def __init__(self, task, render_mode: str | None = None, **kwargs):
         if "max_episode_steps" in kwargs:
             raise ValueError("max_episode_steps is set by gymnasium.make's TimeLimit for a single env")
-        self.vector = MassSpringVectorEnv(task, num_envs=1, render_mode=render_mode, **kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        frames = None if render_mode is None else "rgb_array"
+        self.vector = MassSpringVectorEnv(task, num_envs=1, render_mode=frames, **kwargs)
+        self._window = None
         self.task = task
         self.sim = self.vector.sim
         self.render_mode = render_mode
@@ -29,6 +34,8 @@ class MassSpringEnv(gym.Env):
         super().reset(seed=seed)
         self.vector._rngs[0] = self.np_random
         obs, _ = self.vector.reset(options=options)
+        if self.render_mode == "human":
+            self.render()
         return obs[0], {}
 
     def step(self, action):
@@ -43,14 +50,27 @@ class MassSpringEnv(gym.Env):
                 if not key.startswith("_") and key != "is_success"}
         # Whether the episode succeeds if it ends here: the time limit is TimeLimit's.
         info["is_success"] = bool(self.vector._success[0])
+        if self.render_mode == "human":
+            self.render()
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), info
 
     def render(self):
-        """(H, W, 3) uint8 frame when render_mode is "rgb_array"."""
+        """(H, W, 3) uint8 frame for "rgb_array"; for "human", show it in a window."""
         if self.render_mode is None:
             return None
-        return self.vector.render_frame(0)
+        frame = self.vector.render_frame(0)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            from msenv.render.viewer import HumanWindow
+
+            self._window = HumanWindow(title=type(self.task).__name__)
+        self._window.show(frame)
+        return None
 
     def close(self):
-        """Release the renderer."""
+        """Release the renderer and close the window."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
         self.vector.close()

@@ -216,3 +216,15 @@ def test_hold_height_stiffness_targets_are_reachable_on_the_floor():
             env.step(np.full(3, action))
         heights.append(env.unwrapped.sim.centroid()[0, 1])
     assert heights[0] <= low + 0.05 and heights[1] >= high
+
+
+def test_human_render_mode_shows_frames_headless():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    env = gym.make("msenv/HoldHeight-v0", render_mode="human", render_width=96, render_height=96)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    image = env.unwrapped._window._image.get_array()
+    assert image.shape == (96, 96, 3)
+    env.close()
