@@ -156,28 +156,22 @@ class MassSpringVectorEnv(VectorEnv):
         if indices.size == 0:
             return
         positions, velocities = [], []
+        masses, stiffness = self.sim.mass, self.sim.stiffness
         for i in indices:
             rng = self._rngs[i]
             if self.mass_range is not None:
-                self._set_body_mass(i, rng.uniform(*self.mass_range))
+                masses[i] = rng.uniform(*self.mass_range)
             scale = 1.0 if self.stiffness_scale_range is None else rng.uniform(*self.stiffness_scale_range)
-            self._set_body_stiffness(i, scale * self.nominal_stiffness)
+            stiffness[i] = scale * self.nominal_stiffness
             x, v = self.task.initial_state(int(i), rng)
             positions.append(x)
             velocities.append(v)
+        # One validated update for all resetting envs (not one per env: that is O(B^2)).
+        self.sim.set_mass(masses)
+        self.sim.set_stiffness(*stiffness.T)
         self.sim.reset(indices, np.array(positions), np.array(velocities))
         self._elapsed[indices] = 0
         self._autoreset[indices] = False
-
-    def _set_body_mass(self, index: int, mass: float) -> None:
-        masses = self.sim.mass
-        masses[index] = mass
-        self.sim.set_mass(masses)
-
-    def _set_body_stiffness(self, index: int, stiffness: np.ndarray) -> None:
-        k = self.sim.stiffness
-        k[index] = stiffness
-        self.sim.set_stiffness(*k.T)
 
     # -------------------------------------------------------------------------------- stepping
     def step(self, actions):

@@ -120,8 +120,9 @@ class Simulator:
         if array.shape != (self.num_envs,):
             raise ValueError(f"{name} must be a scalar or have shape ({self.num_envs},), "
                              f"got {array.shape}")
-        for entry in array:
-            check_range(name, entry, low, np.inf, low_inclusive)
+        valid = np.isfinite(array) & ((array >= low) if low_inclusive else (array > low))
+        if not valid.all():
+            check_range(name, array[~valid][0], low, np.inf, low_inclusive)  # raises, naming it
         return array
 
     def set_stiffness(self, k_regular=None, k_face=None, k_diagonal=None) -> None:
