@@ -20,8 +20,8 @@ EULER, SEMI_IMPLICIT, RK4, IMPLICIT = 0, 1, 2, 3
 
 # Slots of the scalar parameter vector `prm`.
 (GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
- MAX_SPEED) = range(12)
-NUM_PRM = 12
+ MAX_SPEED, STIFFNESS_DAMPING) = range(13)
+NUM_PRM = 13
 
 # Slots of the work array (W, N * 3 * B).
 W_FORCE, W_X0, W_V0, W_XACC, W_VACC, W_XBACK, W_VBACK, W_RES, W_DIR, W_ADIR, W_DV, W_FLOOR = range(12)
@@ -59,6 +59,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
     g = prm[GRAVITY]
     drag = prm[DRAG]
     kd = prm[DAMPING]
+    beta = prm[STIFFNESS_DAMPING]
     kf = prm[FLOOR_K]
     cf = prm[FLOOR_C]
     mu = prm[FRICTION]
@@ -76,7 +77,8 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
             f[ry + b] = ext[ry + b] - drag * v[ry + b] - mass[o + b] * g
             f[rz + b] = ext[rz + b] - drag * v[rz + b]
 
-    # Witkin's damped springs: f_i = -(k (l - L) + kd (v_i - v_j).u) u, f_j = -f_i.
+    # Witkin's damped springs: f_i = -(k (l - L) + (kd + beta k) (v_i - v_j).u) u, f_j = -f_i,
+    # beta k being Rayleigh's stiffness-proportional damping.
     for s in range(num_springs):
         ix = _row(3 * springs[s, 0], nb, b0)
         iy = ix + uint64(nb)
@@ -98,7 +100,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
             uz = dz * inv_length
             closing = ((v[ix + b] - v[jx + b]) * ux + (v[iy + b] - v[jy + b]) * uy
                        + (v[iz + b] - v[jz + b]) * uz)
-            magnitude = k[kt + b] * (length - length0) + kd * closing
+            magnitude = k[kt + b] * (length - length0) + (kd + beta * k[kt + b]) * closing
             f[ix + b] -= magnitude * ux
             f[iy + b] -= magnitude * uy
             f[iz + b] -= magnitude * uz
@@ -157,8 +159,11 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
 
 
 @njit(**_JIT)
-def _spring_operator(p, out, k, springs, types, spr, kd, h, nb, b0, b1, sign):
-    """out += sign * (h^2 K + h D) p for the springs' stiffness K and damping D (positive forms)."""
+def _spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, sign):
+    """out += sign * (h^2 K + h D) p for the springs' stiffness K and damping D (positive forms).
+
+    Each spring's damping is kd + beta k.
+    """
     m = uint64(b1 - b0)
     o = uint64(b0)
     num_springs = springs.shape[0]
@@ -184,7 +189,8 @@ def _spring_operator(p, out, k, springs, types, spr, kd, h, nb, b0, b1, sign):
             dy = p[iy + b] - p[jy + b]
             dz = p[iz + b] - p[jz + b]
             along = dx * ux + dy * uy + dz * uz
-            axial = sign * (hb * hb * (k[kt + b] - transverse) + hb * kd) * along
+            damping = kd + beta * k[kt + b]
+            axial = sign * (hb * hb * (k[kt + b] - transverse) + hb * damping) * along
             lateral = sign * hb * hb * transverse
             wx = lateral * dx + axial * ux
             wy = lateral * dy + axial * uy
@@ -215,7 +221,8 @@ def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb
             out[ry + b] = (diagonal + hb * floor_jac[ry + b]
                            + hb * hb * floor_jac[rx + b]) * p[ry + b]
             out[rz + b] = (diagonal + hb * floor_jac[rz + b]) * p[rz + b]
-    _spring_operator(p, out, k, springs, types, spr, prm[DAMPING], h, nb, b0, b1, 1.0)
+    _spring_operator(p, out, k, springs, types, spr, prm[DAMPING], prm[STIFFNESS_DAMPING], h, nb,
+                     b0, b1, 1.0)
 
 
 @njit(**_JIT)
@@ -272,7 +279,7 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
         for b in range(m):
             res[ry + b] -= h[o + b] * h[o + b] * floor_jac[rx + b] * v[ry + b]
     # The spring operator with kd = 0 applies h^2 K alone.
-    _spring_operator(v, res, k, springs, types, spr, 0.0, h, nb, b0, b1, -1.0)
+    _spring_operator(v, res, k, springs, types, spr, 0.0, 0.0, h, nb, b0, b1, -1.0)
 
     for r in range(rows):
         base = _row(r, nb, b0)

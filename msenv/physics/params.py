@@ -17,6 +17,7 @@ _RANGES = {
     "k_face": (0.0, math.inf, True, False),
     "k_diagonal": (0.0, math.inf, True, False),
     "damping": (0.0, math.inf, True, False),
+    "stiffness_damping": (0.0, math.inf, True, False),
     "drag": (0.0, math.inf, True, False),
     "gravity": (0.0, math.inf, True, False),
     "floor_stiffness": (0.0, math.inf, True, False),
@@ -64,6 +65,9 @@ class PhysicsParams:
     """spring constant of DIAGONAL (body diagonal) springs in N/m, in [0, inf)"""
     damping: float = 5.0
     """spring damping kd in N s/m (Witkin's damped spring), in [0, inf)"""
+    stiffness_damping: float = 0.0
+    """Rayleigh stiffness-proportional damping beta in s, in [0, inf): each spring's damping is
+    damping + beta k, so that it follows the spring constant when that changes"""
     drag: float = 0.1
     """viscous drag per particle in N s/m, in [0, inf)"""
     gravity: float = 9.81

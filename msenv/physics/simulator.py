@@ -100,6 +100,7 @@ class Simulator:
         prm[kernels.GRAVITY] = params.gravity
         prm[kernels.DRAG] = params.drag
         prm[kernels.DAMPING] = params.damping
+        prm[kernels.STIFFNESS_DAMPING] = params.stiffness_damping
         prm[kernels.FLOOR_K] = params.floor_stiffness
         prm[kernels.FLOOR_C] = params.floor_damping
         prm[kernels.FRICTION] = params.friction

@@ -52,10 +52,12 @@ def test_linear_drag_reaches_terminal_speed():
     assert vy == pytest.approx(-mass * G / drag, rel=1e-6)
 
 
-def two_particles(k, damping, mass=1.0, stretch=0.1, dt=2e-4):
+def two_particles(k, damping, mass=1.0, stretch=0.1, dt=2e-4, integrator="rk4",
+                  stiffness_damping=0.0):
     body = Body(positions=[[0.0, 5.0, 0.0], [1.0, 5.0, 0.0]], springs=[[0, 1]],
                 spring_types=[SpringType.REGULAR])
-    params = free_params(mass=mass, k_regular=k, damping=damping, dt=dt, integrator="rk4")
+    params = free_params(mass=mass, k_regular=k, damping=damping, dt=dt, integrator=integrator,
+                         stiffness_damping=stiffness_damping)
     sim = Simulator(body, params)
     sim.reset(positions=[[-stretch / 2, 5.0, 0.0], [1.0 + stretch / 2, 5.0, 0.0]])
     return sim
@@ -90,6 +92,28 @@ def test_spring_damping_gives_the_analytic_decay_rate():
     slope = np.polyfit(t[peaks], np.log(history[peaks]), 1)[0]
     # Relative motion: mu x'' = -k x - kd x' with mu = m / 2, so amplitude ~ exp(-kd t / m).
     assert slope == pytest.approx(-kd / mass, rel=1e-3)
+
+
+@pytest.mark.parametrize("integrator", ["semi-implicit", "implicit"])
+@pytest.mark.parametrize("k", [100.0, 400.0])
+def test_stiffness_proportional_damping_decays_at_beta_k_over_m(integrator, k):
+    # Rayleigh damping: the spring's damping is kd + beta k, so the decay rate follows k.
+    kd, beta, mass = 0.5, 0.005, 1.0
+    sim = two_particles(k, damping=kd, mass=mass, stiffness_damping=beta, integrator=integrator,
+                        dt=1e-4)
+    history = extension_history(sim, 40000)
+    t = (np.arange(history.size) + 1) * sim.params.dt
+    peaks = np.nonzero((history[1:-1] > history[:-2]) & (history[1:-1] >= history[2:]))[0] + 1
+    slope = np.polyfit(t[peaks], np.log(history[peaks]), 1)[0]
+    rate = (kd + beta * k) / mass
+    if integrator == "implicit":
+        # Backward Euler damps on its own: its exact per-step growth is the eigenvalue of
+        # (I - h A)^-1 for the relative motion x'' = -(2k/m) x - 2 rate x'.
+        h = sim.params.dt
+        a = np.array([[0.0, 1.0], [-2.0 * k / mass, -2.0 * rate]])
+        growth = np.abs(np.linalg.eigvals(np.linalg.inv(np.eye(2) - h * a))).max()
+        rate = -np.log(growth) / h
+    assert slope == pytest.approx(-rate, rel=5e-3)
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
