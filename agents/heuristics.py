@@ -13,21 +13,65 @@ import msenv  # noqa: F401  (registers the ids)
 # then the task's extras last; SoftLanding's extras are (lowest_height, payload_load).
 _CENTROID_VY = 4
 _LOWEST_HEIGHT = -2
+G = 9.81
 
 
-def landing_schedule(obs: np.ndarray, press=0.0, rebound=-1.0, air=1.0, rest=-1.0) -> np.ndarray:
-    """SoftLanding stiffness actions (B, 3) from observations (B, D): a scripted schedule.
+def hold_height_pd(obs: np.ndarray, kp: float = 25.0, kd: float = 10.0,
+                   lateral: float = 2.0) -> np.ndarray:
+    """HoldHeight body-force actions (B, 3) from observations (B, D): a PD controller.
 
-    REGULAR and FACE springs stay at their softest; the DIAGONAL springs, which carry the
-    payload, are stiff in the air, nominal while the body compresses, softest while it
-    rebounds (so the stored energy is not given back as a bounce) and soft at rest.
+    The vertical force per particle is m (g + kp e - kd v_y), gravity compensation plus PD
+    on the height error e (HoldHeight's last observation entry) and the centroid's vertical
+    velocity: critically damped (kd = 2 sqrt(kp)) at 5 rad/s. Lateral velocity is damped.
+    Actions are that force over the env's default max_force, 2 m g per particle.
     """
-    vy = obs[:, _CENTROID_VY]
-    touching = obs[:, _LOWEST_HEIGHT] <= 0.005
-    diagonal = np.where(~touching, air, np.where(vy < -0.05, press, np.where(vy > 0.02, rebound, rest)))
-    actions = np.full((len(obs), 3), -1.0)
-    actions[:, 2] = diagonal
-    return actions
+    error = obs[:, -1]
+    velocity = obs[:, 3:6]
+    actions = np.empty((len(obs), 3))
+    actions[:, 1] = 0.5 * (1.0 + (kp * error - kd * velocity[:, 1]) / G)
+    actions[:, 0] = -0.5 * lateral * velocity[:, 0] / G
+    actions[:, 2] = -0.5 * lateral * velocity[:, 2] / G
+    return np.clip(actions, -1.0, 1.0)
+
+
+def random_policy(action_size: int, seed: int = 0):
+    """A uniform random policy over [-1, 1]^action_size (the floor of every table)."""
+    rng = np.random.default_rng(seed)
+    return lambda obs: rng.uniform(-1.0, 1.0, (len(obs), action_size))
+
+
+class LandingSchedule:
+    """SoftLanding stiffness actions (B, 3) from observations (B, D): soft at impact, firm after.
+
+    All three spring constants are `soft` (N/m) in the air and while the body compresses
+    (soft enough to cushion the payload, stiff enough not to collapse from 2 m); from the
+    moment the centroid stops descending they rise geometrically to `firm`, stiff enough to
+    hold the rest shape within SoftLanding's 3 %, over `ramp` seconds (slowly, so that the
+    stiffening lifts the payload instead of launching it). The constants were chosen on
+    drop seeds 0-15; the tests judge them on other drops. It keeps per-env state: a new
+    episode is recognized by the body being high above the floor.
+    """
+
+    def __init__(self, soft: float = 30.0, firm: float = 150.0, ramp: float = 0.8,
+                 stiffness_range=(10.0, 20000.0), control_dt: float = 0.02):
+        self.soft, self.firm, self.ramp = float(soft), float(firm), float(ramp)
+        self.log_range = np.log(stiffness_range)
+        self.control_dt = float(control_dt)
+        self.since = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self.since is None or len(self.since) != len(obs):
+            self.since = np.full(len(obs), np.nan)   # s since the body stopped descending
+        lowest, vy = obs[:, _LOWEST_HEIGHT], obs[:, _CENTROID_VY]
+        self.since[lowest > 0.2] = np.nan             # in the air: a (new) drop
+        turned = np.isnan(self.since) & (lowest <= 0.005) & (vy >= 0.0)
+        self.since[turned] = 0.0
+        progress = np.clip(np.nan_to_num(self.since, nan=0.0) / self.ramp, 0.0, 1.0)
+        stiffness = self.soft * (self.firm / self.soft) ** progress
+        self.since += self.control_dt
+        low, high = self.log_range
+        action = np.clip(2.0 * (np.log(stiffness) - low) / (high - low) - 1.0, -1.0, 1.0)
+        return np.repeat(action[:, None], 3, axis=1)
 
 
 def episode_returns(policy, seeds, env_id="msenv/SoftLanding-v0", **kwargs):

@@ -22,6 +22,7 @@ BODIES = ("cube", "four_cubes")
 OBSERVATION_LIMIT = 1.0e3
 """bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
 UNSTABLE_PENALTY = 10.0
+ESCAPE_PENALTY = 10.0
 
 
 def make_body(body: str, resolution: int, size: float) -> Body:
@@ -51,7 +52,7 @@ class MassSpringVectorEnv(VectorEnv):
     def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube",
                  resolution: int = 1, size: float = 1.0, mass: float = 1.0,
                  k_regular: float = 2000.0, k_face: float = 2000.0, k_diagonal: float = 2000.0,
-                 damping: float = 5.0, drag: float = 0.1, dt: float = 1e-3, substeps: int = 20,
+                 damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1, dt: float = 1e-3, substeps: int = 20,
                  integrator: str = "semi-implicit", action_mode: str | None = None,
                  force_mode: str | None = None, max_force: float | None = None,
                  stiffness_range=None, mass_range=None, stiffness_scale_range=None,
@@ -90,7 +91,8 @@ class MassSpringVectorEnv(VectorEnv):
 
         # PhysicsParams validates the physical arguments and names any that is out of range.
         params = PhysicsParams(mass=mass, k_regular=k_regular, k_face=k_face,
-                               k_diagonal=k_diagonal, damping=damping, drag=drag, dt=dt,
+                               k_diagonal=k_diagonal, damping=damping,
+                               stiffness_damping=stiffness_damping, drag=drag, dt=dt,
                                integrator=integrator)
         self.body = make_body(body, resolution, size)
         self.num_envs = int(num_envs)
@@ -195,6 +197,8 @@ class MassSpringVectorEnv(VectorEnv):
         escaped = (np.abs(centroid[:, [0, 2]]).max(axis=1) > self.arena_size) | (
             centroid[:, 1] > self.arena_size)
         terms["unstable"] = -UNSTABLE_PENALTY * unstable
+        # Leaving the arena ends the episode as a failure, never as a way out of step costs.
+        terms["escaped"] = -ESCAPE_PENALTY * (escaped & ~unstable)
         terminated = terminated | unstable | escaped
         success = success & ~unstable & ~escaped
         truncated = np.zeros(self.num_envs, dtype=bool)

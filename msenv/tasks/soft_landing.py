@@ -10,30 +10,38 @@ G = 9.81
 
 
 class SoftLanding(Task):
-    """Land a falling body softly: a small payload load, no bounce, no collapse, then rest.
+    """Land a falling body softly, then stand firm: a small payload load, no bounce, no
+    collapse, and at rest every cell within `settle_shape_tolerance` (3 %) of its volume.
 
     The payload is the body's top layer of particles; its load is the upward acceleration
     of that layer plus g, in g (1 at rest, 0 in free fall), from its mean velocity change
     over each control step. The floor's own stiffness sets the bottom particles' impact; the
     body's springs set what reaches the payload, and that is what the action controls.
+    Soft springs cushion the impact but sag under the payload; springs firm enough to hold
+    the rest shape land hard. No constant setting does both (a grid search over the three
+    constants is the baseline in `agents.heuristics`): softening for the impact and
+    firming up afterwards does.
 
     Reward terms per step (dt is the control step in s):
     - `impact`: -impact_weight * max(0, load - 1)^2 * dt
-    - `bounce`: -bounce_weight * max(0, centroid upward speed) * dt, once the body has touched
+    - `bounce`: -bounce_weight * max(0, centroid upward speed) * dt while the body is in the
+      air (its lowest point above `bounce_clearance`) after it first touched
     - `shape`: -shape_weight * mean |cell volume ratio - 1| * dt
     - `settled`: +settle_bonus on the step it settles (success)
     - `collapse`: -collapse_penalty on the step a cell falls below min_volume_ratio (failure)
     """
 
     default_action_mode = "stiffness"
+    # From too soft to collapse under a 2 m drop (10 N/m) to far stiffer than the default.
+    default_stiffness_range = (10.0, 20000.0)
     extra_names = ("lowest_height", "payload_load")
 
     def __init__(self, drop_height_range=(1.0, 2.0), max_tilt: float = 0.2,
-                 max_lateral_speed: float = 0.5, impact_weight: float = 1.0,
+                 max_lateral_speed: float = 0.5, impact_weight: float = 2.0,
                  bounce_weight: float = 5.0, shape_weight: float = 2.0,
                  settle_bonus: float = 5.0, collapse_penalty: float = 10.0,
                  min_volume_ratio: float = 0.3, settle_speed: float = 0.05,
-                 settle_shape_tolerance: float = 0.15):
+                 settle_shape_tolerance: float = 0.03, bounce_clearance: float = 0.01):
         self.drop_height_range = check_interval("drop_height_range", drop_height_range, 0.0, 100.0)
         self.max_tilt = _non_negative("max_tilt", max_tilt)
         self.max_lateral_speed = _non_negative("max_lateral_speed", max_lateral_speed)
@@ -52,6 +60,7 @@ class SoftLanding(Task):
             raise ValueError(
                 f"settle_shape_tolerance must be in (0, 1), got {settle_shape_tolerance!r}")
         self.settle_shape_tolerance = float(settle_shape_tolerance)
+        self.bounce_clearance = _non_negative("bounce_clearance", bounce_clearance)
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
@@ -88,7 +97,8 @@ class SoftLanding(Task):
         after = sim.centroid_velocity(self.payload)[:, 1]
         self.load = (after - self.payload_velocity) / (dt * G) + 1.0
         self.touched |= sim.lowest_height() < 0.0
-        rising = np.maximum(sim.centroid_velocity()[:, 1], 0.0) * self.touched
+        airborne = self.touched & (sim.lowest_height() > self.bounce_clearance)
+        rising = np.maximum(sim.centroid_velocity()[:, 1], 0.0) * airborne
         shape_error = np.abs(sim.volume_ratio() - 1.0).mean(axis=1)
         terminated, success = self.termination(sim)
         return {

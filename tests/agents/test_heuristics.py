@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agents.heuristics import best_constant_stiffness, episode_returns, landing_schedule
+from agents.heuristics import LandingSchedule, best_constant_stiffness, episode_returns
 
 HELD_OUT = range(100, 108)
 """drop conditions that the schedule's constants were not chosen on"""
@@ -18,6 +18,30 @@ def test_best_constant_stiffness_beats_random_stiffness():
 def test_scripted_schedule_lands_every_drop_and_beats_random_stiffness():
     rng = np.random.default_rng(0)
     random, _ = episode_returns(lambda obs: rng.uniform(-1, 1, (len(obs), 3)), HELD_OUT)
-    schedule, success = episode_returns(landing_schedule, HELD_OUT)
+    schedule, success = episode_returns(LandingSchedule(), HELD_OUT)
     assert success.all()
     assert schedule.mean() > random.mean() + 1.0
+
+
+def test_changing_stiffness_clearly_beats_the_best_constant_stiffness():
+    # The task leaves room for control: the best of 125 constant settings, chosen on the
+    # very drops it is scored on, lands clearly worse than the schedule (whose constants were
+    # chosen on other drops). Measured: 1.96 vs 0.52 (vs 0.92 for the best of 729).
+    _, best = best_constant_stiffness(HELD_OUT, levels=5)
+    schedule, _ = episode_returns(LandingSchedule(), HELD_OUT)
+    assert schedule.mean() > best + 1.0
+    constant_returns, _ = episode_returns(
+        lambda obs: np.tile(best_constant_stiffness(HELD_OUT, levels=5)[0], (len(obs), 1)),
+        HELD_OUT)
+    assert (schedule > constant_returns).mean() >= 0.75
+
+
+def test_hold_height_pd_controller_succeeds_on_most_episodes():
+    from agents.heuristics import hold_height_pd, random_policy
+
+    returns, success = episode_returns(hold_height_pd, range(100, 140),
+                                       env_id="msenv/HoldHeight-v0")
+    assert success.mean() >= 0.9
+    random, random_success = episode_returns(random_policy(3), range(100, 140),
+                                             env_id="msenv/HoldHeight-v0")
+    assert returns.mean() > random.mean() + 1.0 and random_success.mean() < 0.1

@@ -160,6 +160,19 @@ def test_an_unstable_simulation_terminates_with_a_penalty_and_finite_observation
     assert not info["is_success"]
 
 
+def test_leaving_the_arena_ends_the_episode_as_a_failure_with_a_penalty():
+    # Full upward force lifts the body out of a small arena; that must cost, not pay.
+    env = gym.make("msenv/HoldHeight-v0", arena_size=2.5)
+    env.reset(seed=0)
+    for _ in range(250):
+        obs, reward, terminated, truncated, info = env.step(np.array([0.0, 1.0, 0.0]))
+        if terminated or truncated:
+            break
+    assert terminated and not info["is_success"]
+    assert info["reward_escaped"] == -10.0 and reward <= -10.0
+    assert env.observation_space.contains(obs)
+
+
 def test_domain_randomization_draws_mass_and_stiffness_per_episode():
     env = gym.make("msenv/HoldHeight-v0", mass_range=(0.5, 2.0), stiffness_scale_range=(0.5, 2.0))
     masses, stiffness = set(), set()
