@@ -1,51 +1,40 @@
-"""The README's main job: drop a cube on the floor and plot its centroid height."""
+"""The README's main job: train a small PPO agent on HoldHeight-v0 end to end (a few minutes).
+
+Writes the run directory runs/demo (config, model, normalization statistics, monitor log,
+eval.json, curve.png, policy.gif) and compares the agent with the PD controller and random
+actions on the same evaluation episodes.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-import numpy as np
+from agents.config import load_config
+from agents.heuristics import episode_returns, hold_height_pd, random_policy
+from agents.train import train
 
-from msenv.physics import Body, PhysicsParams, Simulator
-
-
-def drop_cube(height: float = 1.0, duration: float = 3.0, integrator: str = "semi-implicit"):
-    """Times (T,) s and centroid heights (T,) m of a unit cube released at `height`."""
-    sim = Simulator(Body.cube().translated((0.0, height, 0.0)), PhysicsParams(integrator=integrator))
-    substeps = 10
-    times, heights = [0.0], [sim.centroid()[0, 1]]
-    for _ in range(round(duration / (sim.params.dt * substeps))):
-        sim.step(substeps)
-        times.append(sim.time[0])
-        heights.append(sim.centroid()[0, 1])
-    return np.array(times), np.array(heights)
+CONFIG = Path(__file__).resolve().parent.parent / "configs" / "demo.yaml"
 
 
 def main(argv=None) -> None:
-    """Write the drop plot to --out (default runs/demo/drop.png) and print the settled height."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
+    parser.add_argument("--timesteps", type=int, help="override the demo's total_timesteps")
+    parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    figure, axes = plt.subplots(figsize=(6, 3.5))
-    for integrator in ("semi-implicit", "rk4", "implicit"):
-        times, heights = drop_cube(integrator=integrator)
-        axes.plot(times, heights, label=integrator)
-        print(f"{integrator:>13}: centroid settles at {heights[-1]:.4f} m")
-    axes.set_xlabel("time (s)")
-    axes.set_ylabel("centroid height (m)")
-    axes.set_title("A unit cube dropped from 1 m")
-    axes.legend()
-    figure.tight_layout()
-    path = args.out / "drop.png"
-    figure.savefig(path, dpi=100)
-    print(f"wrote {path}")
+    overrides = {} if args.timesteps is None else {"total_timesteps": args.timesteps}
+    config = load_config(CONFIG, overrides)
+    result = train(config, args.out, progress_bar=not args.no_progress)
+    seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
+    pd, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
+    rand, rand_success = episode_returns(random_policy(3), seeds, config.env.id)
+    print(f"\n{config.env.id}, {config.eval.episodes} evaluation episodes (return, success):")
+    print(f"  PPO, {result['timesteps']:,} steps in {result['train_wall_s']:.0f} s: "
+          f"{result['mean_return']:.3f}, {100 * result['success_rate']:.0f} %")
+    print(f"  PD controller:                {pd.mean():.3f}, {100 * pd_success.mean():.0f} %")
+    print(f"  random actions:               {rand.mean():.3f}, {100 * rand_success.mean():.0f} %")
+    print(f"wrote {args.out}/ (curve.png, policy.gif, model.zip, eval.json, ...)")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """The heuristic controllers run on the public API and do what they are for."""
 
 import numpy as np
+import pytest
 
 from agents.heuristics import LandingSchedule, best_constant_stiffness, episode_returns
 
@@ -27,13 +28,12 @@ def test_changing_stiffness_clearly_beats_the_best_constant_stiffness():
     # The task leaves room for control: the best of 125 constant settings, chosen on the
     # very drops it is scored on, lands clearly worse than the schedule (whose constants were
     # chosen on other drops). Measured: 1.96 vs 0.52 (vs 0.92 for the best of 729).
-    _, best = best_constant_stiffness(HELD_OUT, levels=5)
+    action, best = best_constant_stiffness(HELD_OUT, levels=5)
     schedule, _ = episode_returns(LandingSchedule(), HELD_OUT)
     assert schedule.mean() > best + 1.0
-    constant_returns, _ = episode_returns(
-        lambda obs: np.tile(best_constant_stiffness(HELD_OUT, levels=5)[0], (len(obs), 1)),
-        HELD_OUT)
-    assert (schedule > constant_returns).mean() >= 0.75
+    constant, _ = episode_returns(lambda obs: np.tile(action, (len(obs), 1)), HELD_OUT)
+    assert constant.mean() == pytest.approx(best, abs=1e-9)
+    assert (schedule > constant).mean() >= 0.75
 
 
 def test_hold_height_pd_controller_succeeds_on_most_episodes():

@@ -1,0 +1,223 @@
+"""Training configs: YAML files in configs/, loaded strictly into typed dataclasses.
+
+An unknown key, a missing required value, a wrong type or a bad value raises `ConfigError`
+naming the key and the file. The algorithm's hyperparameters are checked against the
+signature of the stable-baselines3 class they are passed to.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+ALGOS = ("PPO", "SAC")
+ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used, with the file and key that are wrong."""
+
+
+@dataclass
+class EnvConfig:
+    id: str
+    """a registered Gymnasium id, e.g. msenv/HoldHeight-v0"""
+    num_envs: int = 16
+    """bodies stepped together by the native vector env"""
+    kwargs: dict = field(default_factory=dict)
+    """keyword arguments of the env (physics and task options)"""
+
+
+@dataclass
+class NormalizeConfig:
+    observation: bool = True
+    reward: bool = True
+    clip_observation: float = 10.0
+
+
+@dataclass
+class EvalConfig:
+    episodes: int = 100
+    """episodes of the final evaluation (one per env, seeds seed .. seed + episodes - 1)"""
+    seed: int = 10_000
+    """first evaluation seed; disjoint from the training seeds"""
+    freq: int = 50_000
+    """timesteps between periodic evaluations during training (0: none)"""
+    periodic_episodes: int = 32
+    """episodes of each periodic evaluation"""
+
+
+@dataclass
+class PolicyConfig:
+    net_arch: list = field(default_factory=lambda: [64, 64])
+    activation: str = "tanh"
+    log_std_init: float | None = None
+
+
+@dataclass
+class TrainConfig:
+    env: EnvConfig
+    algo: str
+    total_timesteps: int
+    seed: int = 0
+    normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    hyperparameters: dict = field(default_factory=dict)
+    """keyword arguments of the stable-baselines3 algorithm class"""
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+# ---------------------------------------------------------------------------------- loading
+def load_config(path, overrides: dict | None = None) -> TrainConfig:
+    """Load and check the YAML config at `path`; `overrides` maps dotted keys to values."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise ConfigError(f"{path}: cannot read the config: {error}") from error
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the config must be a mapping, got {type(data).__name__}")
+    for dotted, value in (overrides or {}).items():
+        node = data
+        *parents, last = dotted.split(".")
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[last] = value
+    return from_dict(data, str(path))
+
+
+def from_dict(data: dict, source: str = "<config>") -> TrainConfig:
+    """A checked TrainConfig from a plain mapping; `source` names the file in errors."""
+    config = _build(TrainConfig, data, source, "")
+    _check(config, source)
+    return config
+
+
+def _build(cls, data, source: str, prefix: str):
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: '{prefix.rstrip('.') or 'config'}' must be a mapping, "
+                          f"got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"{source}: unknown key '{prefix}{unknown[0]}' "
+                          f"(allowed: {', '.join(fields)})")
+    values = {}
+    for name, spec in fields.items():
+        key = prefix + name
+        if name not in data:
+            if spec.default is dataclasses.MISSING and spec.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"{source}: missing required key '{key}'")
+            continue
+        values[name] = _convert(hints[name], data[name], source, key)
+    return cls(**values)
+
+
+def _convert(hint, value, source: str, key: str):
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, source, key + ".")
+    optional = typing.get_origin(hint) in (typing.Union, getattr(__import__("types"), "UnionType"))
+    if optional:
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None:
+            return None
+        hint = args[0]
+    if hint is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    expected = {float: float, int: int, str: str, bool: bool, dict: dict, list: list}.get(hint, hint)
+    wrong_bool = isinstance(value, bool) and expected in (int, float)
+    if not isinstance(value, expected) or wrong_bool:
+        raise ConfigError(f"{source}: '{key}' must be of type {expected.__name__}, "
+                          f"got {value!r} ({type(value).__name__})")
+    return value
+
+
+def _check(config: TrainConfig, source: str) -> None:
+    def bad(key, message):
+        raise ConfigError(f"{source}: '{key}' {message}")
+
+    if config.algo not in ALGOS:
+        bad("algo", f"must be one of {', '.join(ALGOS)}, got {config.algo!r}")
+    if config.total_timesteps < 1:
+        bad("total_timesteps", f"must be an integer in [1, inf), got {config.total_timesteps}")
+    if config.env.num_envs < 1:
+        bad("env.num_envs", f"must be an integer in [1, inf), got {config.env.num_envs}")
+    if config.eval.episodes < 1:
+        bad("eval.episodes", f"must be an integer in [1, inf), got {config.eval.episodes}")
+    if config.eval.periodic_episodes < 1:
+        bad("eval.periodic_episodes", f"must be an integer in [1, inf), got "
+            f"{config.eval.periodic_episodes}")
+    if config.eval.freq < 0:
+        bad("eval.freq", f"must be an integer in [0, inf), got {config.eval.freq}")
+    if not config.normalize.clip_observation > 0:
+        bad("normalize.clip_observation", f"must be in (0, inf), got "
+            f"{config.normalize.clip_observation}")
+    if config.policy.activation not in ACTIVATIONS:
+        bad("policy.activation", f"must be one of {', '.join(ACTIVATIONS)}, got "
+            f"{config.policy.activation!r}")
+    if not config.policy.net_arch or not all(
+            isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in config.policy.net_arch):
+        bad("policy.net_arch", f"must be a list of positive integers, got {config.policy.net_arch!r}")
+    _check_hyperparameters(config, source)
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    if config.env.id not in gym.registry:
+        bad("env.id", f"is not a registered environment id: {config.env.id!r}")
+
+
+# SB3 arguments the trainer sets itself.
+_RESERVED = ("policy", "env", "seed", "device", "verbose", "tensorboard_log", "policy_kwargs",
+             "_init_setup_model")
+
+
+def _check_hyperparameters(config: TrainConfig, source: str) -> None:
+    algo_class = algorithm(config.algo)
+    parameters = inspect.signature(algo_class.__init__).parameters
+    for name, value in config.hyperparameters.items():
+        key = f"hyperparameters.{name}"
+        if name in _RESERVED:
+            raise ConfigError(f"{source}: '{key}' is set by msenv-train; remove it")
+        if name not in parameters:
+            raise ConfigError(f"{source}: unknown key '{key}' for {config.algo}")
+        default = parameters[name].default
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, (int, float)):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        else:
+            ok = True
+        if not ok:
+            raise ConfigError(f"{source}: '{key}' must be of type {type(default).__name__}, "
+                              f"got {value!r} ({type(value).__name__})")
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and not value >= 0:
+            raise ConfigError(f"{source}: '{key}' must be in [0, inf), got {value!r}")
+
+
+def algorithm(name: str):
+    """The stable-baselines3 class of `name` (PPO or SAC)."""
+    import stable_baselines3
+
+    return getattr(stable_baselines3, name)
+
+
+def policy_kwargs(config: TrainConfig) -> dict:
+    """The `policy_kwargs` of the SB3 class from the config's policy section."""
+    import torch.nn as nn
+
+    activation = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU,
+                  "leaky_relu": nn.LeakyReLU}[config.policy.activation]
+    kwargs = dict(net_arch=list(config.policy.net_arch), activation_fn=activation)
+    if config.policy.log_std_init is not None:
+        kwargs["log_std_init"] = config.policy.log_std_init
+    return kwargs

@@ -1,0 +1,54 @@
+"""msenv-eval RUN_DIR: reload a trained run and evaluate it again.
+
+With the run's own evaluation seed and episode count (the defaults) this reproduces the
+run's eval.json exactly; --seed and --episodes evaluate on other drops or targets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from agents.config import algorithm, load_config
+from agents.train import evaluate
+
+
+def load_run(run_dir):
+    """(config, model, normalizer) of the run in `run_dir`; the normalizer is frozen."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from msenv.sb3 import make_vec_env
+
+    run_dir = Path(run_dir)
+    config = load_config(run_dir / "config.yaml")
+    model = algorithm(config.algo).load(run_dir / "model.zip", device="cpu")
+    normalizer = VecNormalize.load(str(run_dir / "vecnormalize.pkl"),
+                                   make_vec_env(config.env.id, num_envs=1, **config.env.kwargs))
+    normalizer.training = False
+    normalizer.norm_reward = False
+    return config, model, normalizer
+
+
+def evaluate_run(run_dir, episodes: int | None = None, seed: int | None = None) -> dict:
+    """The evaluation dict (mean_return, std_return, success_rate, episodes, seed, ...)."""
+    config, model, normalizer = load_run(run_dir)
+    return evaluate(model, config, normalizer, episodes, seed)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(prog="msenv-eval", description=__doc__)
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--episodes", type=int, help="default: the run's eval.episodes")
+    parser.add_argument("--seed", type=int, help="first seed (default: the run's eval.seed)")
+    args = parser.parse_args(argv)
+    result = evaluate_run(args.run_dir, args.episodes, args.seed)
+    print(json.dumps(result, indent=2))
+    saved = json.loads((args.run_dir / "eval.json").read_text())
+    if result["seed"] == saved["seed"] and result["episodes"] == saved["episodes"]:
+        same = all(result[k] == saved[k] for k in ("mean_return", "std_return", "success_rate"))
+        print("reproduces eval.json" if same else "DIFFERS from eval.json")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""Regenerate the README's results tables: random, heuristics, PPO and SAC on both tasks.
+
+    python -m agents.results                  # train 3 seeds per config, evaluate, write tables
+    python -m agents.results --skip-train     # only re-evaluate existing run directories
+
+Every row is scored on the same 100 evaluation episodes (seeds 10000-10099, disjoint from
+training); a learned row pools its 3 training seeds (300 episodes). Writes results/results.md,
+results/results.json and results/curves.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from agents.config import load_config
+from agents.heuristics import (LandingSchedule, best_constant_stiffness, episode_returns,
+                               hold_height_pd, random_policy)
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+TASKS = {
+    "msenv/HoldHeight-v0": ("ppo_hold_height", "sac_hold_height"),
+    "msenv/SoftLanding-v0": ("ppo_soft_landing", "sac_soft_landing"),
+}
+EVAL_SEEDS = range(10_000, 10_100)
+GRID_SEEDS = range(16)
+"""drops the constant-stiffness grid search is run on (not the evaluation drops)"""
+
+
+def _row(name, returns, success, command, train_s=None):
+    returns, success = np.asarray(returns, dtype=float), np.asarray(success, dtype=bool)
+    return dict(policy=name, mean_return=float(returns.mean()), std_return=float(returns.std()),
+                success_rate=float(success.mean()), episodes=int(returns.size),
+                train_minutes=None if train_s is None else round(train_s / 60.0, 1),
+                command=command)
+
+
+def heuristic_rows(env_id: str) -> list[dict]:
+    """Random and the heuristic controllers of `env_id`, on the evaluation episodes."""
+    rows = []
+    returns, success = episode_returns(random_policy(3), EVAL_SEEDS, env_id)
+    rows.append(_row("random", returns, success, "python -m agents.results --skip-train"))
+    if env_id == "msenv/HoldHeight-v0":
+        returns, success = episode_returns(hold_height_pd, EVAL_SEEDS, env_id)
+        rows.append(_row("PD controller (heuristic)", returns, success,
+                         "agents.heuristics.hold_height_pd"))
+    else:
+        action, _ = best_constant_stiffness(GRID_SEEDS, levels=5)
+        returns, success = episode_returns(lambda obs: np.tile(action, (len(obs), 1)),
+                                           EVAL_SEEDS, env_id)
+        rows.append(_row(f"best constant stiffness {np.round(action, 2).tolist()} (heuristic)",
+                         returns, success, "agents.heuristics.best_constant_stiffness"))
+        returns, success = episode_returns(LandingSchedule(), EVAL_SEEDS, env_id)
+        rows.append(_row("scripted schedule (heuristic)", returns, success,
+                         "agents.heuristics.LandingSchedule"))
+    return rows
+
+
+def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict, list[Path]]:
+    """Train (unless train=False) and evaluate one config over `seeds`; pooled row."""
+    from agents.evaluate import load_run
+    from agents.train import evaluate
+    from agents.train import train as train_run
+
+    config_path = CONFIGS / f"{config_name}.yaml"
+    run_dirs, returns, success, walls = [], [], [], []
+    for seed in seeds:
+        run_dir = runs / f"{config_name}-seed{seed}"
+        config = load_config(config_path, {"seed": seed})
+        if train:
+            train_run(config, run_dir, progress_bar=False)
+        config, model, normalizer = load_run(run_dir)
+        result = evaluate(model, config, normalizer, len(EVAL_SEEDS), EVAL_SEEDS[0],
+                          per_episode=True)
+        returns.append(np.array(result["returns"]))
+        success.append(np.array(result["successes"]))
+        walls.append(json.loads((run_dir / "eval.json").read_text())["train_wall_s"])
+        run_dirs.append(run_dir)
+    algo = load_config(config_path).algo
+    timesteps = load_config(config_path).total_timesteps
+    row = _row(f"{algo} ({len(seeds)} seeds, {timesteps:,} steps)", np.concatenate(returns),
+               np.concatenate(success), f"msenv-train configs/{config_name}.yaml --seed S",
+               train_s=float(np.mean(walls)))
+    row["per_seed_mean_return"] = [float(r.mean()) for r in returns]
+    row["per_seed_success_rate"] = [float(s.mean()) for s in success]
+    return row, run_dirs
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| policy | return (mean ± std) | success | train (min, mean per seed) |",
+             "|---|---|---|---|"]
+    for row in rows:
+        train = "" if row["train_minutes"] is None else f"{row['train_minutes']}"
+        lines.append(f"| {row['policy']} | {row['mean_return']:.2f} ± {row['std_return']:.2f} | "
+                     f"{100 * row['success_rate']:.0f} % | {train} |")
+    return "\n".join(lines)
+
+
+def plot_curves(run_dirs: dict, path: Path) -> None:
+    """Periodic deterministic evaluations of every run, one panel per task."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, panels = plt.subplots(1, len(run_dirs), figsize=(6 * len(run_dirs), 3.6))
+    panels = np.atleast_1d(panels)
+    for axes, (env_id, by_config) in zip(panels, run_dirs.items()):
+        for color, (config_name, dirs) in zip(("C0", "C1"), by_config.items()):
+            for k, run_dir in enumerate(dirs):
+                history = json.loads((run_dir / "evaluations.json").read_text())
+                if history:
+                    axes.plot([h["timesteps"] for h in history],
+                              [h["mean_return"] for h in history], color=color, alpha=0.8,
+                              label=config_name.split("_")[0].upper() if k == 0 else None)
+        axes.set_title(env_id)
+        axes.set_xlabel("timesteps")
+        axes.set_ylabel("evaluation return")
+        axes.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--skip-train", action="store_true", help="evaluate existing runs only")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--runs", type=Path, default=Path("runs/results"))
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--task", choices=list(TASKS), action="append",
+                        help="only this task (repeatable)")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    tables, run_dirs, text = {}, {}, []
+    for env_id in args.task or TASKS:
+        start = time.perf_counter()
+        rows = heuristic_rows(env_id)
+        run_dirs[env_id] = {}
+        for config_name in TASKS[env_id]:
+            row, dirs = learned_row(config_name, args.seeds, args.runs, not args.skip_train)
+            rows.append(row)
+            run_dirs[env_id][config_name] = dirs
+        tables[env_id] = rows
+        text.append(f"### {env_id}\n\n{markdown(rows)}\n")
+        print(text[-1], f"({time.perf_counter() - start:.0f} s)")
+    (args.out / "results.md").write_text("\n".join(text))
+    (args.out / "results.json").write_text(json.dumps(tables, indent=2))
+    plot_curves(run_dirs, args.out / "curves.png")
+    print(f"wrote {args.out}/results.md, results.json, curves.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,280 @@
+"""msenv-train CONFIG: train a stable-baselines3 agent on msenv's native batched VecEnv.
+
+The run directory (--out, default runs/<config name>-seed<seed>) gets: config.yaml (the
+resolved config), model.zip, vecnormalize.pkl (normalization statistics), monitor.csv (every
+training episode), evaluations.json (the periodic evaluations), eval.json (the final one),
+curve.png (the learning curve) and policy.gif (the trained policy, one episode).
+`--resume RUN_DIR` continues a run from its directory, keeping its step count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from agents.config import TrainConfig, algorithm, from_dict, load_config, policy_kwargs
+
+
+# ------------------------------------------------------------------------------- evaluation
+def evaluate(model, config: TrainConfig, normalizer=None, episodes: int | None = None,
+             seed: int | None = None, per_episode: bool = False) -> dict:
+    """Deterministic returns of `model` on `episodes` first episodes, one env per seed.
+
+    Env i is seeded seed + i, so the same model, statistics and seed give the same numbers.
+    per_episode=True adds the lists "returns" and "successes".
+    """
+    from msenv.sb3 import make_vec_env
+
+    episodes = config.eval.episodes if episodes is None else int(episodes)
+    seed = config.eval.seed if seed is None else int(seed)
+    venv = make_vec_env(config.env.id, num_envs=episodes, **config.env.kwargs)
+    venv.seed(seed)
+    obs = venv.reset()
+    returns = np.zeros(episodes)
+    lengths = np.zeros(episodes, dtype=np.int64)
+    success = np.zeros(episodes, dtype=bool)
+    done = np.zeros(episodes, dtype=bool)
+    while not done.all():
+        inputs = normalizer.normalize_obs(obs) if normalizer is not None else obs
+        actions, _ = model.predict(inputs, deterministic=True)
+        obs, rewards, dones, infos = venv.step(actions)
+        returns += rewards * ~done
+        lengths += ~done
+        for i in np.flatnonzero(dones & ~done):
+            success[i] = bool(infos[i].get("is_success", False))
+        done |= dones
+    venv.close()
+    result = dict(mean_return=float(returns.mean()), std_return=float(returns.std()),
+                  success_rate=float(success.mean()), episodes=episodes, seed=seed,
+                  mean_length=float(lengths.mean()))
+    if per_episode:
+        result.update(returns=returns.tolist(), successes=success.tolist())
+    return result
+
+
+# ---------------------------------------------------------------------------------- training
+def _make_training_env(config: TrainConfig, run_dir: Path, stats: Path | None):
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from msenv.sb3 import make_vec_env
+
+    venv = make_vec_env(config.env.id, num_envs=config.env.num_envs, **config.env.kwargs)
+    venv.seed(config.seed)
+    # SB3's monitor overwrites its file: a resumed run writes resume<k>.monitor.csv next to it.
+    monitor = run_dir / "monitor.csv"
+    if stats is not None:
+        k = 1 + len(list(run_dir.glob("resume*.monitor.csv")))
+        monitor = run_dir / f"resume{k}"
+    venv = VecMonitor(venv, filename=str(monitor), info_keywords=("is_success",))
+    if stats is not None:
+        return VecNormalize.load(str(stats), venv)
+    gamma = config.hyperparameters.get("gamma", 0.99)
+    return VecNormalize(venv, norm_obs=config.normalize.observation,
+                        norm_reward=config.normalize.reward,
+                        clip_obs=config.normalize.clip_observation, gamma=gamma)
+
+
+def _callback(config: TrainConfig, run_dir: Path, history: list):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class PeriodicEval(BaseCallback):
+        """Evaluate every config.eval.freq timesteps and log it (and to TensorBoard)."""
+
+        def __init__(self):
+            super().__init__()
+            self.next = ((history[-1]["timesteps"] if history else 0) + config.eval.freq)
+
+        def _on_step(self) -> bool:
+            if config.eval.freq and self.num_timesteps >= self.next:
+                self.next += config.eval.freq
+                result = evaluate(self.model, config, self.model.get_env(),
+                                  config.eval.periodic_episodes, config.eval.seed)
+                result.update(timesteps=int(self.num_timesteps),
+                              wall_s=round(time.perf_counter() - start, 1))
+                history.append(result)
+                self.logger.record("eval/mean_return", result["mean_return"])
+                self.logger.record("eval/success_rate", result["success_rate"])
+                (run_dir / "evaluations.json").write_text(json.dumps(history, indent=2))
+            return True
+
+    start = time.perf_counter()
+    return PeriodicEval()
+
+
+def _tensorboard(run_dir: Path):
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return None
+    return str(run_dir / "tb")
+
+
+def train(config: TrainConfig, run_dir, resume: bool = False, progress_bar: bool = True,
+          extra_timesteps: int | None = None, gif: bool = True) -> dict:
+    """Train (or with resume=True continue) the run in `run_dir`; returns eval.json's dict."""
+    import torch
+
+    # Small MLPs on a CPU: one thread is as fast, and leaves the other cores to the physics.
+    torch.set_num_threads(1)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    algo_class = algorithm(config.algo)
+    history = []
+    if resume:
+        history = json.loads((run_dir / "evaluations.json").read_text()) \
+            if (run_dir / "evaluations.json").exists() else []
+        venv = _make_training_env(config, run_dir, run_dir / "vecnormalize.pkl")
+        model = algo_class.load(run_dir / "model.zip", env=venv, device="cpu")
+        previous = json.loads((run_dir / "eval.json").read_text())
+        timesteps = extra_timesteps or config.total_timesteps
+        wall_before = previous.get("train_wall_s", 0.0)
+    else:
+        venv = _make_training_env(config, run_dir, None)
+        model = algo_class("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
+                           tensorboard_log=_tensorboard(run_dir),
+                           policy_kwargs=policy_kwargs(config), **config.hyperparameters)
+        timesteps = config.total_timesteps
+        wall_before = 0.0
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(config.to_dict(), sort_keys=False))
+
+    start = time.perf_counter()
+    model.learn(timesteps, callback=_callback(config, run_dir, history),
+                reset_num_timesteps=not resume, progress_bar=progress_bar)
+    wall = time.perf_counter() - start
+    model.save(run_dir / "model.zip")
+    venv.save(str(run_dir / "vecnormalize.pkl"))
+
+    venv.training = False
+    result = evaluate(model, config, venv)
+    result.update(algo=config.algo, env=config.env.id, timesteps=int(model.num_timesteps),
+                  train_seed=config.seed, train_wall_s=round(wall_before + wall, 1))
+    (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
+    (run_dir / "evaluations.json").write_text(json.dumps(history, indent=2))
+    venv.close()
+    plot_curve(run_dir)
+    if gif:
+        write_policy_gif(model, config, venv, run_dir / "policy.gif")
+    return result
+
+
+# ---------------------------------------------------------------------------------- outputs
+def read_monitor(run_dir) -> tuple[np.ndarray, np.ndarray]:
+    """Cumulative timesteps (E,) at the end of each training episode and its return (E,)."""
+    rows = []
+    for path in sorted(Path(run_dir).glob("*monitor.csv")):
+        rows += [line.split(",") for line in path.read_text().splitlines()[2:] if line]
+    if not rows:
+        return np.zeros(0), np.zeros(0)
+    returns = np.array([float(r[0]) for r in rows])
+    lengths = np.array([int(r[1]) for r in rows])
+    return np.cumsum(lengths), returns
+
+
+def plot_curve(run_dir) -> Path:
+    """curve.png: training episode returns (rolling mean) and the periodic evaluations."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    steps, returns = read_monitor(run_dir)
+    figure, axes = plt.subplots(figsize=(6, 3.5))
+    if len(returns):
+        window = max(1, min(100, len(returns) // 10))
+        smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
+        axes.plot(steps[window - 1:], smooth, label=f"training episodes (mean of {window})")
+    path = run_dir / "evaluations.json"
+    history = json.loads(path.read_text()) if path.exists() else []
+    if history:
+        axes.plot([h["timesteps"] for h in history], [h["mean_return"] for h in history], "o-",
+                  label="deterministic evaluation")
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    axes.set_title(f"{config['algo']} on {config['env']['id']} (seed {config['seed']})")
+    axes.set_xlabel("timesteps")
+    axes.set_ylabel("episode return")
+    if axes.get_legend_handles_labels()[0]:
+        axes.legend(fontsize=8)
+    figure.tight_layout()
+    out = run_dir / "curve.png"
+    figure.savefig(out, dpi=100)
+    plt.close(figure)
+    return out
+
+
+def write_policy_gif(model, config: TrainConfig, normalizer, path, seed: int | None = None,
+                     every: int = 2) -> Path:
+    """One episode of the deterministic policy, rendered to a GIF (every `every` steps)."""
+    import gymnasium as gym
+
+    from msenv.render import write_gif
+
+    env = gym.make(config.env.id, render_mode="rgb_array", render_width=320, render_height=320,
+                   **config.env.kwargs)
+    obs, _ = env.reset(seed=config.eval.seed if seed is None else seed)
+    frames = [env.render()]
+    for step in range(10_000):
+        inputs = normalizer.normalize_obs(obs[None]) if normalizer is not None else obs[None]
+        action, _ = model.predict(inputs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action[0])
+        if step % every == 0:
+            frames.append(env.render())
+        if terminated or truncated:
+            break
+    env.close()
+    fps = env.metadata.get("render_fps", 50) / every
+    return write_gif(frames, path, fps=fps)
+
+
+# ------------------------------------------------------------------------------ command line
+def _parse_override(text: str):
+    key, _, value = text.partition("=")
+    if not key or not _:
+        raise argparse.ArgumentTypeError(f"--set expects KEY=VALUE, got {text!r}")
+    return key, yaml.safe_load(value)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(prog="msenv-train", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", nargs="?", type=Path, help="a YAML file of configs/")
+    parser.add_argument("--out", type=Path, help="run directory (default runs/<name>-seed<seed>)")
+    parser.add_argument("--timesteps", type=int, help="override total_timesteps")
+    parser.add_argument("--seed", type=int, help="override seed")
+    parser.add_argument("--set", type=_parse_override, action="append", default=[],
+                        metavar="KEY=VALUE", help="override a config key, e.g. env.num_envs=8")
+    parser.add_argument("--resume", type=Path, metavar="RUN_DIR",
+                        help="continue the run in RUN_DIR (for --timesteps more steps)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-gif", action="store_true", help="skip policy.gif")
+    args = parser.parse_args(argv)
+
+    overrides = dict(args.set)
+    if args.timesteps is not None:
+        overrides["total_timesteps"] = args.timesteps
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.resume is not None:
+        config = load_config(args.resume / "config.yaml", overrides)
+        run_dir = args.resume
+    else:
+        if args.config is None:
+            parser.error("a CONFIG file or --resume RUN_DIR is required")
+        config = load_config(args.config, overrides)
+        run_dir = args.out or Path("runs") / f"{args.config.stem}-seed{config.seed}"
+    result = train(config, run_dir, resume=args.resume is not None,
+                   progress_bar=not args.no_progress, extra_timesteps=args.timesteps,
+                   gif=not args.no_gif)
+    print(json.dumps(result, indent=2))
+    print(f"wrote {run_dir}")
+
+
+__all__ = ["evaluate", "train", "main", "from_dict"]
+
+if __name__ == "__main__":
+    main()

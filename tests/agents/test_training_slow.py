@@ -1,0 +1,33 @@
+"""Full training runs (marked slow: minutes each): the baselines reach what the README reports."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.config import load_config
+from agents.heuristics import best_constant_stiffness, episode_returns, hold_height_pd
+from agents.train import train
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+pytestmark = pytest.mark.slow
+
+
+def test_ppo_reaches_the_pd_controllers_success_rate_on_hold_height(tmp_path):
+    config = load_config(CONFIGS / "ppo_hold_height.yaml")
+    result = train(config, tmp_path / "run", progress_bar=False, gif=False)
+    seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
+    _, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
+    assert result["success_rate"] >= pd_success.mean()
+    assert result["train_wall_s"] < 15 * 60
+
+
+def test_ppo_beats_the_best_constant_stiffness_on_soft_landing(tmp_path):
+    config = load_config(CONFIGS / "ppo_soft_landing.yaml")
+    result = train(config, tmp_path / "run", progress_bar=False, gif=False)
+    seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
+    action, _ = best_constant_stiffness(range(16), levels=5)
+    constant, _ = episode_returns(lambda obs: np.tile(action, (len(obs), 1)), seeds,
+                                  config.env.id)
+    assert result["mean_return"] > constant.mean() + 0.5
+    assert result["train_wall_s"] < 20 * 60

@@ -1,0 +1,26 @@
+"""configs/zoo works with rl-baselines3-zoo's own trainer (the `zoo` extra)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ZOO = Path(__file__).resolve().parents[2] / "configs" / "zoo" / "ppo.yml"
+
+
+def test_zoo_config_covers_both_tasks():
+    assert set(yaml.load(ZOO.read_text(), Loader=yaml.UnsafeLoader)) == {
+        "msenv/HoldHeight-v0", "msenv/SoftLanding-v0"}
+
+
+def test_rl_zoo3_trains_from_the_zoo_config(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env",
+               "msenv/HoldHeight-v0", "--gym-packages", "msenv", "--conf-file", str(ZOO),
+               "-n", "4096", "--log-folder", str(tmp_path), "--seed", "0", "--verbose", "0",
+               "--eval-freq", "-1"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert list(tmp_path.glob("ppo/msenv-HoldHeight-v0_*/msenv-HoldHeight-v0.zip"))
