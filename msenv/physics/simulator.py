@@ -66,6 +66,7 @@ class Simulator:
                          else kernels.advance_serial)
         self._prm = np.zeros(kernels.NUM_PRM)
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
+        self._entry = None
         self._state_args = (self._x.reshape(-1), self._v.reshape(-1), self._ext.reshape(-1),
                             self._mass, self._k.reshape(-1), self._springs, self._types,
                             self._rest, self._inv_rest, self._prm)
@@ -215,8 +216,10 @@ class Simulator:
         forces: external forces in N, (B, N, 3) or (N, 3) for all bodies, held constant over
         the substeps; None for none.
         """
-        if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-            raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
+        if substeps.__class__ is not int or substeps < 1:  # the common case costs one check
+            if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
+                raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
+            substeps = int(substeps)
         if forces is None:
             if not self._ext_is_zero:
                 self._ext.fill(0.0)
@@ -224,8 +227,21 @@ class Simulator:
         else:
             self._ext[...] = self._state_array("forces", forces).transpose(1, 2, 0)
             self._ext_is_zero = False
-        self._advance(*self._state_args, self._integrator, int(substeps), *self._buffer_args)
-        self._last_substeps = int(substeps)
+        self._call_kernel(substeps)
+        self._last_substeps = substeps
+
+    def _call_kernel(self, substeps: int) -> None:
+        # The arrays and their types never change, so after the first call the compiled entry
+        # point is called directly, without numba's per-call type dispatch (~0.3 us of ~8 us
+        # for one small body).
+        args = (*self._state_args, self._integrator, substeps, *self._buffer_args)
+        if self._entry is None:
+            self._advance(*args)
+            overloads = getattr(self._advance, "overloads", {})
+            self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1
+                           else self._advance)
+        else:
+            self._entry(*args)
 
     # -------------------------------------------------------------------------- named queries
     def centroid(self, particles=None) -> np.ndarray:
