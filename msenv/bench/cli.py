@@ -1,14 +1,21 @@
-"""Command line of msenv-bench: run sections, print a Markdown table, write JSON."""
+"""Command line of msenv-bench: run sections, print Markdown tables, write JSON (and a figure)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import platform
+import time
 from pathlib import Path
 
-SECTIONS = ("physics", "render")
+SECTIONS = ("physics", "envs", "render", "train")
+FIGURE = Path("docs/scaling.png")
+"""where the physics section's scaling picture goes by default (relative to the working folder)"""
+
+# Packages whose versions go into the machine info when they can be imported.
+_OPTIONAL = ("mujoco", "torch", "gymnasium", "stable_baselines3", "matplotlib")
 
 
 def machine() -> dict:
@@ -22,13 +29,34 @@ def machine() -> dict:
             cpu = next(line.split(":", 1)[1].strip() for line in info if "model name" in line)
     except (OSError, StopIteration):
         pass
-    return dict(cpu=cpu, cores=os.cpu_count(), python=platform.python_version(),
-                numpy=numpy.__version__, numba=numba.__version__)
+    info = dict(cpu=cpu, cores=os.cpu_count(), python=platform.python_version(),
+                numpy=numpy.__version__, numba=numba.__version__,
+                numba_threads=numba.get_num_threads())
+    try:  # other work on the machine distorts every figure: record how busy it was
+        info["load_average_1min"] = round(os.getloadavg()[0], 2)
+    except OSError:
+        pass
+    for name in _OPTIONAL:
+        try:
+            info[name] = importlib.import_module(name).__version__
+        except Exception:  # noqa: BLE001 - not installed, or broken: leave it out
+            pass
+    try:
+        import torch
+
+        info["torch_threads"] = torch.get_num_threads()
+    except Exception:  # noqa: BLE001
+        pass
+    return info
 
 
 def _format(value) -> str:
+    if isinstance(value, bool):
+        return str(value)
     if isinstance(value, float):
         return f"{value:,.3g}" if abs(value) < 1000 else f"{value:,.0f}"
+    if isinstance(value, int):
+        return f"{value:,}" if abs(value) >= 10000 else str(value)
     return str(value)
 
 
@@ -44,22 +72,42 @@ def markdown(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> None:
-    """msenv-bench [section] [--quick] [--out DIR]."""
+    """msenv-bench [section] [--quick] [--out DIR] [--figure [PATH] | --no-figure]."""
     parser = argparse.ArgumentParser(prog="msenv-bench", description=__doc__)
     parser.add_argument("section", nargs="?", default="all", choices=SECTIONS + ("all",))
-    parser.add_argument("--quick", action="store_true", help="fewer, shorter repeats (< 1 min)")
+    parser.add_argument("--quick", action="store_true",
+                        help="fewer, shorter repeats and smaller batches (all in < 1 min)")
     parser.add_argument("--out", type=Path, default=Path("bench-results"),
                         help="folder for the JSON file")
+    parser.add_argument("--figure", nargs="?", type=Path, const=FIGURE, default=None,
+                        help=f"write the physics scaling picture (default path {FIGURE}); "
+                             "on by default without --quick")
+    parser.add_argument("--no-figure", action="store_true", help="never write the picture")
     args = parser.parse_args(argv)
     sections = SECTIONS if args.section == "all" else (args.section,)
-    rows = []
+    figure = args.figure if args.figure is not None else (None if args.quick else FIGURE)
+    if args.no_figure:
+        figure = None
+
+    load_at_start = round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None
+    rows, tables, seconds = [], [], {}
     for section in sections:
-        module = __import__(f"msenv.bench.{section}", fromlist=["run"])
-        rows += module.run(quick=args.quick)
+        module = importlib.import_module(f"msenv.bench.{section}")
+        start = time.perf_counter()
+        section_rows = module.run(quick=args.quick)
+        seconds[section] = round(time.perf_counter() - start, 1)
+        rows += section_rows
+        tables.append(f"## {section}\n\n{markdown(section_rows)}")
+        if section == "physics" and figure is not None:
+            figure.parent.mkdir(parents=True, exist_ok=True)
+            module.scaling_figure(section_rows, figure)
     info = machine()
+    info["load_average_1min_at_start"] = load_at_start
     print(f"machine: {info}\n")
-    print(markdown(rows))
+    print("\n\n".join(tables))
+    print(f"\nseconds per section: {seconds}")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"bench-{args.section}{'-quick' if args.quick else ''}.json"
-    path.write_text(json.dumps(dict(machine=info, rows=rows), indent=2))
-    print(f"\nwrote {path}")
+    path.write_text(json.dumps(dict(machine=info, quick=args.quick, seconds=seconds, rows=rows,
+                                    figure=None if figure is None else str(figure)), indent=2))
+    print(f"\nwrote {path}" + ("" if figure is None else f" and {figure}"))

@@ -1,34 +1,24 @@
-"""Physics section: particle-substeps per second of the Simulator against the seed's loop."""
+"""Physics section: particle-substeps per second of the Simulator, the seed's loop and MuJoCo.
+
+Rows: the plain-Python seed loop (the reference of `ratio_to_naive`); the Simulator over a sweep
+of B at resolution 1 and over resolutions 1 to 4 at B = 1 and 4096; the MuJoCo peer
+(`msenv.bench.mujoco_peer`) at equal total work, measured interleaved with the msenv figure it is
+compared with; the time to a first step. `scaling_figure` draws docs/scaling.png from the rows.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
 import tempfile
-import time
-
-import numpy as np
 
 from msenv.bench.naive import Volume
+from msenv.bench.timing import interleaved, median_rate
 from msenv.physics import Body, PhysicsParams, Simulator
 
 SUBSTEPS_PER_CALL = 10
-
-
-def _median_rate(run, work_per_run: float, repeats: int, min_seconds: float) -> float:
-    """Median of `repeats` rates (work per second), each over at least `min_seconds`."""
-    rates = []
-    for _ in range(repeats):
-        count, start = 0, time.perf_counter()
-        while True:
-            run()
-            count += 1
-            elapsed = time.perf_counter() - start
-            if elapsed >= min_seconds:
-                break
-        rates.append(work_per_run * count / elapsed)
-    return float(np.median(rates))
 
 
 def naive_rate(resolution: int, repeats: int, min_seconds: float) -> float:
@@ -36,24 +26,34 @@ def naive_rate(resolution: int, repeats: int, min_seconds: float) -> float:
     body = Body.cube(resolution=resolution).translated((0.0, 1.0, 0.0))
     params = PhysicsParams(integrator="euler")
     volume = Volume(body, params)
-    return _median_rate(lambda: volume.euler_step(params.dt), body.num_particles, repeats,
-                        min_seconds)
+    return median_rate(lambda: volume.euler_step(params.dt), body.num_particles, repeats,
+                       min_seconds)
+
+
+def simulator_runner(resolution: int, num_envs: int, integrator: str = "semi-implicit"):
+    """(run, work): Simulator.step(10) on B cubes falling from 1 m, reset every 2 s."""
+    body = Body.cube(resolution=resolution).translated((0.0, 1.0, 0.0))
+    sim = Simulator(body, PhysicsParams(integrator=integrator), num_envs=num_envs)
+    sim.step(SUBSTEPS_PER_CALL)  # compile or load the kernel outside the timing
+
+    calls = [0]
+    cycle = round(2.0 / (sim.params.dt * SUBSTEPS_PER_CALL))
+
+    def run():
+        sim.step(SUBSTEPS_PER_CALL)
+        calls[0] += 1
+        if calls[0] == cycle:  # every 2 s, back to the drop: keep the cubes near the floor
+            calls[0] = 0
+            sim.reset()
+
+    return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
 
 
 def simulator_rate(resolution: int, num_envs: int, repeats: int, min_seconds: float,
                    integrator: str = "semi-implicit") -> float:
     """Particle-substeps per second of Simulator.step(10) on B cubes."""
-    body = Body.cube(resolution=resolution).translated((0.0, 1.0, 0.0))
-    sim = Simulator(body, PhysicsParams(integrator=integrator), num_envs=num_envs)
-    sim.step(SUBSTEPS_PER_CALL)  # compile or load the kernel outside the timing
-    work = num_envs * body.num_particles * SUBSTEPS_PER_CALL
-
-    def run():
-        sim.step(SUBSTEPS_PER_CALL)
-        if sim.time[0] > 2.0:  # keep the cubes near the floor, as in an episode
-            sim.reset()
-
-    return _median_rate(run, work, repeats, min_seconds)
+    run, work = simulator_runner(resolution, num_envs, integrator)
+    return median_rate(run, work, repeats, min_seconds)
 
 
 _FIRST_STEP = (
@@ -74,29 +74,185 @@ def first_call_seconds(cache_dir: str | None, num_envs: int = 1) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _threads(num_envs: int) -> int:
+    """Threads the Simulator steps B bodies on (one below its parallel threshold)."""
+    import numba
+
+    from msenv.physics.simulator import _PARALLEL_MIN_BODIES
+
+    return numba.get_num_threads() if num_envs >= _PARALLEL_MIN_BODIES else 1
+
+
+def _cases(quick: bool) -> list[tuple[int, int]]:
+    """(resolution, B) of the msenv rows: a sweep over B at resolution 1, then over resolution."""
+    if quick:
+        return [(1, 1), (1, 64), (1, 1024), (2, 1), (2, 64), (3, 1), (3, 64)]
+    sweep = [(1, b) for b in (1, 4, 16, 64, 256, 1024, 4096)]
+    return sweep + [(r, b) for r in (2, 3, 4) for b in (1, 4096)]
+
+
+def _mujoco_cases(quick: bool) -> list[tuple[int, int]]:
+    """(resolution, B) of the MuJoCo rows (each also an msenv case); B = 1 is one model."""
+    if quick:
+        return [(1, 1), (2, 1), (3, 1), (1, 64), (2, 64), (3, 64)]
+    return [(1, 1), (2, 1), (3, 1), (1, 64), (1, 1024), (1, 4096), (2, 4096), (3, 4096)]
+
+
+# Targets of the benchmark issue: msenv over MuJoCo at equal work, (resolution, B) -> ratio.
+MUJOCO_TARGETS = {(1, 1): 10.0, (1, 4096): 50.0}
+MUJOCO_NOTE = "Euler integrator, tendon springs, soft-constraint floor contact"
+
+
+def _mujoco_runner(resolution: int, num_envs: int, stack):
+    """(run, work, threads) of the MuJoCo peer; its thread pool is closed by `stack`."""
+    from msenv.bench import mujoco_peer
+
+    if num_envs == 1:
+        return (*mujoco_peer.single_runner(resolution), 1)
+    threads = mujoco_peer.threads()
+    run, work, close = mujoco_peer.batch_runner(resolution, num_envs, threads)
+    stack.callback(close)
+    return run, work, threads
+
+
+def _mujoco_row(resolution, num_envs, threads, rate, msenv_rate) -> dict:
+    particles = (resolution + 1) ** 3
+    name = ("MuJoCo mj_step(nstep=10), one model, one process" if num_envs == 1
+            else f"MuJoCo rollout, B models on {threads} threads")
+    row = dict(section="physics", name=name, engine="mujoco", resolution=resolution,
+               particles=particles, num_envs=num_envs, threads=threads,
+               particle_substeps_per_s=rate, body_substeps_per_s=rate / particles,
+               msenv_over_mujoco=msenv_rate / rate)
+    target = MUJOCO_TARGETS.get((resolution, num_envs))
+    if target is not None:
+        row["target"] = f">= {target:g}x"
+        row["met"] = "yes" if msenv_rate / rate >= target else "no"
+    row["note"] = MUJOCO_NOTE
+    return row
+
+
+def _spring_check_row() -> dict:
+    from msenv.bench import mujoco_peer
+
+    check = mujoco_peer.spring_check()
+    return dict(section="physics", name="MuJoCo tendon spring check", engine="mujoco",
+                resolution=1, particles=8, zero_crossings_1s=check["zero_crossings_1s"],
+                free_fall_deviation_m=check["free_fall_deviation_m"],
+                note=("a stretched tendon oscillates about springlength and decays"
+                      if check["oscillates"] else "TENDON SPRING DID NOT OSCILLATE")
+                + "; deformed cube, 0.3 s free fall: largest position gap to msenv")
+
+
+def mujoco_rows(quick: bool, msenv_rates: dict, repeats: int, min_seconds: float) -> list[dict]:
+    """The MuJoCo peer's rows alone (msenv's rates given), or one row saying it is missing."""
+    from msenv.bench import mujoco_peer
+
+    if not mujoco_peer.available():
+        return [_missing_mujoco_row()]
+    rows = [_spring_check_row()]
+    for resolution, num_envs in _mujoco_cases(quick):
+        with contextlib.ExitStack() as stack:
+            run, work, threads = _mujoco_runner(resolution, num_envs, stack)
+            rate = median_rate(run, work, repeats, min_seconds)
+        rows.append(_mujoco_row(resolution, num_envs, threads, rate,
+                                msenv_rates[resolution, num_envs]))
+    return rows
+
+
+def _missing_mujoco_row() -> dict:
+    return dict(section="physics", name="MuJoCo peer", engine="mujoco",
+                note="mujoco not installed (pip install 'msenv[bench]'): rows skipped")
+
+
 def run(quick: bool = False) -> list[dict]:
     """All rows of the physics section."""
+    from msenv.bench import mujoco_peer
+
     repeats, min_seconds = (3, 0.05) if quick else (7, 0.3)
     rows = []
     naive = naive_rate(1, repeats, min_seconds)
     rows.append(dict(section="physics", name="seed loop, plain Python (explicit Euler)",
-                     resolution=1, num_envs=1, particle_substeps_per_s=naive, ratio_to_naive=1.0))
-    cases = [(1, 1), (1, 64), (1, 1024), (1, 4096), (2, 256), (4, 256)]
-    if quick:
-        cases = [(1, 1), (1, 64), (1, 1024), (2, 256)]
-    for resolution, num_envs in cases:
-        rate = simulator_rate(resolution, num_envs, repeats, min_seconds)
+                     engine="seed", resolution=1, particles=8, num_envs=1, threads=1,
+                     particle_substeps_per_s=naive, body_substeps_per_s=naive / 8,
+                     ratio_to_naive=1.0))
+    peer_cases = set(_mujoco_cases(quick)) if mujoco_peer.available() else set()
+    peer_rows = [_spring_check_row()] if peer_cases else [_missing_mujoco_row()]
+    for resolution, num_envs in _cases(quick):
+        with contextlib.ExitStack() as stack:
+            runners = {"msenv": simulator_runner(resolution, num_envs)}
+            if (resolution, num_envs) in peer_cases:
+                run_, work, threads = _mujoco_runner(resolution, num_envs, stack)
+                runners["mujoco"] = (run_, work)
+            rates = interleaved(runners, repeats, min_seconds)
         particles = (resolution + 1) ** 3
         rows.append(dict(section="physics", name="msenv Simulator (semi-implicit)",
-                         resolution=resolution, num_envs=num_envs,
-                         particle_substeps_per_s=rate,
-                         body_substeps_per_s=rate / particles,
-                         ratio_to_naive=rate / naive))
+                         engine="msenv", resolution=resolution, particles=particles,
+                         num_envs=num_envs, threads=_threads(num_envs),
+                         particle_substeps_per_s=rates["msenv"],
+                         body_substeps_per_s=rates["msenv"] / particles,
+                         ratio_to_naive=rates["msenv"] / naive))
+        if "mujoco" in rates:
+            peer_rows.append(_mujoco_row(resolution, num_envs, threads, rates["mujoco"],
+                                         rates["msenv"]))
+    # MuJoCo rows in the order of their cases: one model first, then the batches.
+    order = {case: i for i, case in enumerate(_mujoco_cases(quick))}
+    peer_rows[1:] = sorted(peer_rows[1:], key=lambda r: order[r["resolution"], r["num_envs"]])
+    rows += peer_rows
     with tempfile.TemporaryDirectory() as empty_cache:
         cold = first_call_seconds(empty_cache)
         warm = first_call_seconds(empty_cache)
     rows.append(dict(section="physics", name="import + first step, cold (compiles the kernel)",
-                     seconds=cold))
+                     engine="msenv", seconds=cold))
     rows.append(dict(section="physics", name="import + first step, warm (cached kernel)",
-                     seconds=warm))
+                     engine="msenv", seconds=warm))
     return rows
+
+
+def scaling_figure(rows: list[dict], path) -> None:
+    """docs/scaling.png: particle-substeps/s against B and against particles per body."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    def series(engine, resolution=None, num_envs=None):
+        picked = [r for r in rows if r.get("engine") == engine and "particle_substeps_per_s" in r
+                  and (resolution is None or r.get("resolution") == resolution)
+                  and (num_envs is None or r.get("num_envs") == num_envs)]
+        key = "num_envs" if resolution is not None else "particles"
+        picked.sort(key=lambda r: r[key])
+        return [r[key] for r in picked], [r["particle_substeps_per_s"] for r in picked]
+
+    figure = Figure(figsize=(11, 4.4), dpi=110)
+    FigureCanvasAgg(figure)  # Agg, whatever pyplot's backend is
+    left, right = figure.subplots(1, 2)
+    style = dict(msenv=dict(color="C0", marker="o"), mujoco=dict(color="C3", marker="s"))
+    x, y = series("msenv", resolution=1)
+    left.plot(x, y, label="msenv Simulator (numba, both cores from B = 128)", **style["msenv"])
+    x, y = series("mujoco", resolution=1)
+    if x:
+        left.plot(x, y, label="MuJoCo (mj_step at B = 1, rollout threads above)",
+                  **style["mujoco"])
+    x, y = series("seed", resolution=1)
+    left.plot(x, y, "k^", label="seed loop, plain Python")
+    left.set(xscale="log", yscale="log", xlabel="bodies B (resolution-1 cubes, 8 particles)",
+             ylabel="particle-substeps / s", title="throughput against batch size")
+    left.grid(True, which="both", alpha=0.3)
+    left.legend(fontsize=8)
+
+    sizes = sorted({r["num_envs"] for r in rows if r.get("engine") == "msenv"
+                    and r.get("resolution", 1) > 1 and "num_envs" in r})
+    for engine, label in (("msenv", "msenv"), ("mujoco", "MuJoCo")):
+        for num_envs in sizes:
+            x, y = series(engine, num_envs=num_envs)
+            if len(x) > 1:
+                right.plot(x, y, label=f"{label}, B = {num_envs}",
+                           linestyle="-" if num_envs == max(sizes) else "--", **style[engine])
+    right.set(xscale="log", yscale="log", xlabel="particles per body (cube resolution 1 to 4)",
+              ylabel="particle-substeps / s", title="throughput against body size")
+    ticks = sorted({r["particles"] for r in rows if "particles" in r})
+    right.set_xticks(ticks, [str(t) for t in ticks])
+    right.minorticks_off()
+    right.grid(True, which="both", alpha=0.3)
+    right.legend(fontsize=8)
+    figure.suptitle("msenv vs MuJoCo, same cube, dt = 1 ms (median of repeats)")
+    figure.tight_layout()
+    figure.savefig(path)

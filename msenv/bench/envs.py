@@ -1,0 +1,190 @@
+"""Envs section: environment steps per second, single env against native and Gymnasium vectors.
+
+All with msenv/HoldHeight-v0's defaults (dt 1 ms, 20 substeps per control step, force actions on
+the body, episodes of 250 steps that end and reset inside the timing). The random actions are
+sampled before the timing; the timing is of `step` (and the single env's `reset` at episode
+ends) only. Rows:
+
+- `gymnasium.make` single env, with its default wrappers (TimeLimit, OrderEnforcing,
+  PassiveEnvChecker), stepped and reset from Python;
+- the native vector env (`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`):
+  B bodies in one Simulator call per step;
+- Gymnasium's SyncVectorEnv over B single envs (one process, a Python loop);
+- Gymnasium's AsyncVectorEnv over B single envs, one process each (forkserver).
+
+A native row also gives the physics ceiling: env steps/s of `Simulator.step(20)` alone at the
+same B, what the env would reach with no Python around the physics. Figures compared with each
+other (native, its ceiling, Sync and Async at the same B) are measured interleaved, repeat by
+repeat; each is the median of its repeats.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from msenv.bench.timing import interleaved
+
+ENV_ID = "msenv/HoldHeight-v0"
+SINGLE_TARGET = 20_000.0  # env steps/s of the single env via gymnasium.make
+NATIVE_TARGET = (1024, 1_000_000.0)  # env steps/s of the native vector env at this B
+SYNC_RATIO_TARGET = 100.0  # native over SyncVectorEnv at the same B
+
+
+def preload_forkserver() -> None:
+    """Have the forkserver import msenv (and SB3's worker) once, so workers start in ~0.1 s.
+
+    Takes effect only before this process's forkserver starts; both envs and train call it.
+    """
+    import multiprocessing
+
+    multiprocessing.set_forkserver_preload(
+        ["msenv.bench.envs", "stable_baselines3.common.vec_env.subproc_vec_env"])
+
+
+def make_single():
+    """The single env as `gymnasium.make` gives it (module level: picklable for processes)."""
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    return gym.make(ENV_ID)
+
+
+def _actions(space, steps: int, num_envs: int | None, seed: int = 0) -> np.ndarray:
+    """(steps, [B,] A) uniform random actions in the Box, drawn before any timing."""
+    rng = np.random.default_rng(seed)
+    shape = (steps,) + (() if num_envs is None else (num_envs,)) + space.shape
+    return rng.uniform(space.low.min(), space.high.max(), shape).astype(space.dtype)
+
+
+def single_runner(steps: int):
+    """(run, work, close) of `gymnasium.make(ENV_ID)`: reset at episode ends, inside the timing."""
+    env = make_single()
+    env.reset(seed=0)
+    actions = _actions(env.action_space, steps, None)
+    for action in actions[:20]:  # warm-up: first-step checks and caches
+        env.step(action)
+
+    def run():
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+
+    return run, steps, env.close
+
+
+def vector_runner(env, steps: int):
+    """(run, work, close) of a Gymnasium VectorEnv, autoresetting inside the timing."""
+    env.reset(seed=0)
+    actions = _actions(env.single_action_space, steps, env.num_envs)
+    for action in actions[:2]:
+        env.step(action)
+
+    def run():
+        for action in actions:
+            env.step(action)
+
+    return run, steps * env.num_envs, env.close
+
+
+def native_env(num_envs: int):
+    import gymnasium as gym
+
+    import msenv  # noqa: F401
+
+    return gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+
+
+def physics_runner(num_envs: int, substeps: int, steps: int):
+    """(run, work, close): `Simulator.step(substeps, forces)` alone on B cubes on the floor."""
+    from msenv.physics import Body, PhysicsParams, Simulator
+
+    sim = Simulator(Body.cube(), PhysicsParams(), num_envs=num_envs)
+    forces = np.zeros((num_envs, 8, 3))
+    forces[..., 1] = 1.0
+    sim.step(substeps, forces=forces)
+
+    def run():
+        sim.reset()
+        for _ in range(steps):
+            sim.step(substeps, forces=forces)
+
+    return run, steps * num_envs, lambda: None
+
+
+def _steps_for(num_envs: int, quick: bool) -> int:
+    """Control steps per repeat: about 40k env steps (10k quick), at least 6 steps."""
+    total = 10_000 if quick else 40_000
+    return max(6, total // num_envs)
+
+
+def _measure(runners: dict, repeats: int) -> dict[str, float]:
+    """Interleaved medians (one pass per repeat), then every runner closed."""
+    try:
+        return interleaved({name: (run, work) for name, (run, work, _) in runners.items()},
+                           repeats, 0.0)
+    finally:
+        for _, _, close in runners.values():
+            close()
+
+
+def run(quick: bool = False) -> list[dict]:
+    """All rows of the envs section."""
+    from gymnasium.vector import AsyncVectorEnv, SyncVectorEnv
+
+    preload_forkserver()
+    repeats = 3 if quick else 5
+    native_sizes = (2, 16, 64, 1024) if quick else (2, 16, 64, 1024, 4096)
+    sync_sizes = (64,) if quick else (64, 1024)
+    async_sizes = (2,) if quick else (2, 16)
+    cores = os.cpu_count() or 1
+
+    single = _measure({"single": single_runner(4000 if quick else 20000)}, repeats)["single"]
+    rows = [dict(section="envs", name="gymnasium.make single env (default wrappers)",
+                 num_envs=1, processes=1, env_steps_per_s=single,
+                 target=f">= {SINGLE_TARGET:,.0f} steps/s",
+                 met="yes" if single >= SINGLE_TARGET else "no")]
+    native_rows, other_rows = [], []
+    for num_envs in native_sizes:
+        steps = _steps_for(num_envs, quick)
+        env = native_env(num_envs)
+        runners = {"native": vector_runner(env, steps),
+                   "physics": physics_runner(num_envs, env.unwrapped.substeps, steps)}
+        if num_envs in sync_sizes:
+            sync = SyncVectorEnv([make_single for _ in range(num_envs)])
+            runners["sync"] = vector_runner(sync, max(6, steps // 8))
+        if num_envs in async_sizes:
+            workers = AsyncVectorEnv([make_single for _ in range(num_envs)], context="forkserver")
+            runners["async"] = vector_runner(workers, max(50, steps // 8))
+        rates = _measure(runners, repeats)  # side by side: native, physics, Sync, Async
+        rate = rates["native"]
+        row = dict(section="envs", name="native vector env (make_vec, vector_entry_point)",
+                   num_envs=num_envs, processes=1, env_steps_per_s=rate,
+                   physics_only_steps_per_s=rates["physics"],
+                   physics_share=rate / rates["physics"], ratio_to_single=rate / single)
+        if num_envs == NATIVE_TARGET[0]:
+            row["target"] = f">= {NATIVE_TARGET[1]:,.0f} steps/s"
+            row["met"] = "yes" if rate >= NATIVE_TARGET[1] else "no"
+        native_rows.append(row)
+        if "sync" in rates:
+            ratio = rate / rates["sync"]
+            other_rows.append(dict(
+                section="envs", name="Gymnasium SyncVectorEnv over gymnasium.make",
+                num_envs=num_envs, processes=1, env_steps_per_s=rates["sync"],
+                ratio_to_single=rates["sync"] / single, native_over_this=ratio,
+                target=f"native >= {SYNC_RATIO_TARGET:g}x",
+                met="yes" if ratio >= SYNC_RATIO_TARGET else "no"))
+        if "async" in rates:
+            note = f"{num_envs} worker processes on {cores} cores"
+            if num_envs == max(async_sizes) and num_envs > cores:
+                note += "; larger B only oversubscribes the cores further"
+            other_rows.append(dict(
+                section="envs", name="Gymnasium AsyncVectorEnv over gymnasium.make",
+                num_envs=num_envs, processes=num_envs, env_steps_per_s=rates["async"],
+                ratio_to_single=rates["async"] / single, native_over_this=rate / rates["async"],
+                note=note))
+    other_rows.sort(key=lambda r: ("Async" in r["name"], r["num_envs"]))
+    return rows + native_rows + other_rows
