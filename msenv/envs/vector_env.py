@@ -81,6 +81,7 @@ class MassSpringVectorEnv(VectorEnv):
         self.arena_size = check_range("arena_size", arena_size, 0.0, np.inf, False)
         stiffness_range = task.default_stiffness_range if stiffness_range is None else stiffness_range
         self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-9, 1e12)
+        self._log_stiffness_range = tuple(np.log(self.stiffness_range))
         if self.stiffness_range[0] == self.stiffness_range[1]:
             raise ValueError(f"stiffness_range must have low < high, got {stiffness_range!r}")
         self.mass_range = (None if mass_range is None
@@ -183,7 +184,7 @@ class MassSpringVectorEnv(VectorEnv):
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
         if not np.isfinite(actions).all():
             raise ValueError("actions must be finite (no NaN or inf)")
-        actions = np.clip(actions, -1.0, 1.0)
+        actions = np.minimum(np.maximum(actions, -1.0), 1.0)  # np.clip, without its overhead
         resetting = self._autoreset.copy()
         self._apply(actions)
         self.task.before_step(self.sim)
@@ -194,8 +195,9 @@ class MassSpringVectorEnv(VectorEnv):
         terminated, success = self.task.termination(self.sim)
         unstable = self.sim.unstable
         centroid = self.sim.centroid()
-        escaped = (np.abs(centroid[:, [0, 2]]).max(axis=1) > self.arena_size) | (
-            centroid[:, 1] > self.arena_size)
+        limit = self.arena_size
+        escaped = ((centroid[:, 0] > limit) | (centroid[:, 0] < -limit) | (centroid[:, 1] > limit)
+                   | (centroid[:, 2] > limit) | (centroid[:, 2] < -limit))
         terms["unstable"] = -UNSTABLE_PENALTY * unstable
         # Leaving the arena ends the episode as a failure, never as a way out of step costs.
         terms["escaped"] = -ESCAPE_PENALTY * (escaped & ~unstable)
@@ -204,18 +206,23 @@ class MassSpringVectorEnv(VectorEnv):
         truncated = np.zeros(self.num_envs, dtype=bool)
         if self.max_episode_steps is not None:
             truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
-        self._success = success & ~resetting
-        for name in terms:
-            terms[name] = np.where(resetting, 0.0, terms[name])
+        any_resetting = resetting.any()
+        if any_resetting:
+            self._success = success & ~resetting
+            for name in terms:
+                terms[name] = np.where(resetting, 0.0, terms[name])
+            terminated &= ~resetting
+            truncated &= ~resetting
+        else:
+            self._success = success
         rewards = sum(terms.values())
-        terminated &= ~resetting
-        truncated &= ~resetting
         done = terminated | truncated
 
-        self._reset_envs(np.flatnonzero(resetting))
+        if any_resetting:
+            self._reset_envs(np.flatnonzero(resetting))
         self._autoreset = done
         infos = {f"reward_{name}": value for name, value in terms.items()}
-        infos["sim_unstable"] = unstable & ~resetting
+        infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
         infos["is_success"] = success & done
         infos["_is_success"] = done
         return self._observation(), rewards, terminated, truncated, infos
@@ -231,26 +238,30 @@ class MassSpringVectorEnv(VectorEnv):
 
     def stiffness_from_action(self, actions: np.ndarray) -> np.ndarray:
         """(B, 3) spring constants in N/m: [-1, 1] mapped log-linearly onto stiffness_range."""
-        low, high = np.log(self.stiffness_range)
+        low, high = self._log_stiffness_range
         return np.exp(low + (np.asarray(actions) + 1.0) * 0.5 * (high - low))
 
     def action_from_stiffness(self, stiffness) -> np.ndarray:
         """The inverse of stiffness_from_action (not clipped)."""
-        low, high = np.log(self.stiffness_range)
+        low, high = self._log_stiffness_range
         return 2.0 * (np.log(stiffness) - low) / (high - low) - 1.0
 
     def _observation(self) -> np.ndarray:
         sim = self.sim
-        centroid = sim.centroid()
-        velocity = sim.centroid_velocity()
-        relative_x = (sim.x - centroid[:, None, :]).reshape(self.num_envs, -1)
-        relative_v = (sim.v - velocity[:, None, :]).reshape(self.num_envs, -1)
-        obs = np.concatenate([centroid, velocity, relative_x, relative_v,
-                              self.action_from_stiffness(sim.stiffness), self.task.extras(sim)],
-                             axis=1)
+        n3 = 3 * self.body.num_particles
+        obs = np.empty((self.num_envs, self._obs_low.size))
+        centroid = obs[:, 0:3]
+        velocity = obs[:, 3:6]
+        centroid[:] = sim.centroid()
+        velocity[:] = sim.centroid_velocity()
+        np.subtract(sim.x, centroid[:, None, :], out=obs[:, 6:6 + n3].reshape(-1, n3 // 3, 3))
+        np.subtract(sim.v, velocity[:, None, :],
+                    out=obs[:, 6 + n3:6 + 2 * n3].reshape(-1, n3 // 3, 3))
+        obs[:, 6 + 2 * n3:9 + 2 * n3] = self.action_from_stiffness(sim.stiffness)
+        obs[:, 9 + 2 * n3:] = self.task.extras(sim)
         # Velocities are bounded by the instability check (max_substep_travel), relative
         # positions by max_stretch and the arena; the clip is a guard, not a normal path.
-        return np.clip(obs, self._obs_low, self._obs_high).astype(np.float32)
+        return np.minimum(np.maximum(obs, self._obs_low), self._obs_high).astype(np.float32)
 
     # ------------------------------------------------------------------------------ rendering
     def render(self):

@@ -247,12 +247,12 @@ class Simulator:
     def centroid(self, particles=None) -> np.ndarray:
         """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
         x = self._x if particles is None else self._x[particles]
-        return x.mean(axis=0).T
+        return np.add.reduce(x, axis=0).T * (1.0 / x.shape[0])  # mean, without its overhead
 
     def centroid_velocity(self, particles=None) -> np.ndarray:
         """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
         v = self._v if particles is None else self._v[particles]
-        return v.mean(axis=0).T
+        return np.add.reduce(v, axis=0).T * (1.0 / v.shape[0])
 
     def max_speed(self) -> np.ndarray:
         """(B,) speed of the fastest particle in m/s."""

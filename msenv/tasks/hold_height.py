@@ -70,7 +70,8 @@ class HoldHeight(Task):
         dt = self.control_dt
         return {
             "height": -error * dt,
-            "ctrl": -self.ctrl_weight * (action * action).mean(axis=1) * dt,
+            "ctrl": -self.ctrl_weight * np.add.reduce(action * action, axis=1)
+                    * (dt / action.shape[1]),
         }
 
     def termination(self, sim):

@@ -79,12 +79,14 @@ class SoftLanding(Task):
         speed = rng.uniform(0.0, self.max_lateral_speed)
         velocity = speed * np.array([np.cos(heading), 0.0, np.sin(heading)])
         self.touched[index] = False
+        self._ends = None
         self.payload_velocity[index] = 0.0
         self.load[index] = 0.0
         return positions, np.broadcast_to(velocity, positions.shape)
 
     def before_step(self, sim):
         self.payload_velocity = sim.centroid_velocity(self.payload)[:, 1]
+        self._ends = None
 
     def extras(self, sim):
         return np.stack([sim.lowest_height(), self.load], axis=1)
@@ -96,11 +98,14 @@ class SoftLanding(Task):
         dt = self.control_dt
         after = sim.centroid_velocity(self.payload)[:, 1]
         self.load = (after - self.payload_velocity) / (dt * G) + 1.0
-        self.touched |= sim.lowest_height() < 0.0
-        airborne = self.touched & (sim.lowest_height() > self.bounce_clearance)
+        lowest = sim.lowest_height()
+        self.touched |= lowest < 0.0
+        airborne = self.touched & (lowest > self.bounce_clearance)
         rising = np.maximum(sim.centroid_velocity()[:, 1], 0.0) * airborne
-        shape_error = np.abs(sim.volume_ratio() - 1.0).mean(axis=1)
-        terminated, success = self.termination(sim)
+        ratios = sim.volume_ratio()
+        error = np.abs(ratios - 1.0)
+        shape_error = np.add.reduce(error, axis=1) * (1.0 / error.shape[1])
+        terminated, success = self._ends = self._termination(sim, ratios, error)
         return {
             "impact": -self.impact_weight * np.maximum(self.load - 1.0, 0.0) ** 2 * dt,
             "bounce": -self.bounce_weight * rising * dt,
@@ -110,11 +115,17 @@ class SoftLanding(Task):
         }
 
     def termination(self, sim):
+        # reward_terms has judged this step already (the env calls it first): reuse that.
+        if getattr(self, "_ends", None) is not None:
+            return self._ends
         ratios = sim.volume_ratio()
+        return self._termination(sim, ratios, np.abs(ratios - 1.0))
+
+    def _termination(self, sim, ratios, error):
+        """(terminated, success) from the cells' volume ratios and |ratio - 1|, (B, C) each."""
         collapsed = ratios.min(axis=1) < self.min_volume_ratio
         settled = (self.touched & (sim.max_speed() < self.settle_speed)
-                   & (np.abs(ratios - 1.0).max(axis=1) < self.settle_shape_tolerance)
-                   & ~collapsed)
+                   & (error.max(axis=1) < self.settle_shape_tolerance) & ~collapsed)
         return collapsed | settled, settled
 
 
