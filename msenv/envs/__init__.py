@@ -20,7 +20,7 @@ def _split(task_class, kwargs: dict):
 
 
 def make_soft_landing(**kwargs) -> MassSpringEnv:
-    """msenv/SoftLanding-v0 (see `msenv.tasks.SoftLanding` and MassSpringVectorEnv)."""
+    """msenv/SoftLanding-v0; its full description is `msenv.tasks.SoftLanding`'s docstring."""
     task, env_kwargs = _split(SoftLanding, kwargs)
     return MassSpringEnv(task, **env_kwargs)
 
@@ -32,7 +32,7 @@ def make_soft_landing_vector(num_envs: int = 1, **kwargs) -> MassSpringVectorEnv
 
 
 def make_hold_height(**kwargs) -> MassSpringEnv:
-    """msenv/HoldHeight-v0 (see `msenv.tasks.HoldHeight` and MassSpringVectorEnv)."""
+    """msenv/HoldHeight-v0; its full description is `msenv.tasks.HoldHeight`'s docstring."""
     task, env_kwargs = _split(HoldHeight, kwargs)
     return MassSpringEnv(task, **env_kwargs)
 

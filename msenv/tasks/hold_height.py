@@ -8,13 +8,50 @@ from msenv.tasks.base import Task, check_interval
 
 
 class HoldHeight(Task):
-    """Regulate the centroid height against gravity; the target is in the observation.
+    """`msenv/HoldHeight-v0`: keep the body's centroid at a target height.
 
-    Reward terms per step (dt is the control step in s):
-    - `height`: -|centroid height - target| * dt (m s)
-    - `ctrl`: -ctrl_weight * mean(action^2) * dt
-    Success: the error stayed below `tolerance` (5 cm) over the last `hold_time` (1 s) of the
-    episode, judged when the time limit ends the episode. The body starts at rest on the floor.
+    ## Description
+    A mass-spring cube starts at rest on the floor; forces (or, in stiffness mode, its spring
+    constants) must bring its centroid to a target height drawn per episode and hold it there.
+
+    ## Action Space
+    Default `action_mode="force"`, `force_mode="body"`: Box(-1, 1, (3,), float32), one force
+    per axis applied alike to every particle, up to `max_force` (2 m g) per particle: 0.5 on
+    the y axis holds the body's weight. `force_mode="particle"`: Box(-1, 1, (3N,)).
+    `action_mode="stiffness"`: Box(-1, 1, (3,)) setting the three spring constants over
+    `stiffness_range` (20 to 20,000 N/m). Actions outside the box are clipped; NaN or
+    infinite actions raise ValueError.
+
+    ## Observation Space
+    Box(float32) of 6 + 6N + 3 + 2 entries (59 for the cube): centroid (3, m), centroid
+    velocity (3, m/s), particle positions and velocities relative to the centroid (6N), the
+    spring constants mapped like the stiffness action (3), then `target_height` (m) and
+    `height_error` = target - centroid height (m). Bounded by +-1000.
+
+    ## Rewards
+    The sum of these terms, each in `info` as `reward_<name>` (dt is the 20 ms control step):
+    - `height`: -|centroid height - target| * dt (m s);
+    - `ctrl`: -ctrl_weight * mean(action^2) * dt;
+    - `unstable`, `escaped`: -10 if the simulation blows up or the body leaves the arena.
+
+    ## Starting State
+    The body at rest in its rest shape on the floor, centred over the origin. The target is
+    drawn from `target_range`: by default 1.6 to 4 times the rest centroid height (0.8 to
+    2.0 m for the unit cube) in force mode, 0.7 to 0.95 times it (squashing the body on the
+    floor) in stiffness mode.
+
+    ## Episode End
+    Truncated after 250 steps (5 s) by `gymnasium.make`'s TimeLimit; `is_success` when the
+    error stayed below `tolerance` (5 cm) over the last `hold_time` (1 s). Terminated early
+    only when the simulation becomes unstable or the body leaves the arena.
+
+    ## Arguments
+    The env's keyword arguments (see SoftLanding) and this task's: target_range,
+    ctrl_weight (0.05), tolerance (0.05 m), hold_time (1 s). Invalid values raise ValueError
+    naming the argument.
+
+    ## Version History
+    - v0: initial version.
     """
 
     default_action_mode = "force"

@@ -10,25 +10,63 @@ G = 9.81
 
 
 class SoftLanding(Task):
-    """Land a falling body softly, then stand firm: a small payload load, no bounce, no
-    collapse, and at rest every cell within `settle_shape_tolerance` (3 %) of its volume.
+    """`msenv/SoftLanding-v0`: land a falling body softly, then stand firm.
 
-    The payload is the body's top layer of particles; its load is the upward acceleration
-    of that layer plus g, in g (1 at rest, 0 in free fall), from its mean velocity change
-    over each control step. The floor's own stiffness sets the bottom particles' impact; the
-    body's springs set what reaches the payload, and that is what the action controls.
-    Soft springs cushion the impact but sag under the payload; springs firm enough to hold
-    the rest shape land hard. No constant setting does both (a grid search over the three
-    constants is the baseline in `agents.heuristics`): softening for the impact and
-    firming up afterwards does.
+    ## Description
+    A mass-spring cube (or `body="four_cubes"`) falls onto the floor. Its springs must cushion
+    the payload, the body's top layer of particles, and then hold the rest shape: a small
+    payload load, no bounce, no collapse, and at rest every cell within
+    `settle_shape_tolerance` (3 %) of its volume. Soft springs cushion the impact but sag
+    under the payload; springs firm enough to hold the rest shape land hard. No constant
+    setting does both (a grid search over the three constants is the baseline in
+    `agents.heuristics`); softening for the impact and firming up afterwards does.
 
-    Reward terms per step (dt is the control step in s):
-    - `impact`: -impact_weight * max(0, load - 1)^2 * dt
+    ## Action Space
+    Default `action_mode="stiffness"`: Box(-1, 1, (3,), float32) setting the REGULAR, FACE and
+    DIAGONAL spring constants, mapped log-linearly onto `stiffness_range` (10 to 20,000 N/m).
+    `action_mode="force"` applies forces instead (see `MassSpringVectorEnv`). Actions outside
+    the box are clipped; NaN or infinite actions raise ValueError.
+
+    ## Observation Space
+    Box(float32) of 6 + 6N + 3 + 2 entries (59 for the cube): centroid (3, m), centroid
+    velocity (3, m/s), particle positions relative to the centroid (3N) and velocities relative
+    to the centroid velocity (3N), the spring constants mapped like the action (3), then
+    `lowest_height` (m) and `payload_load` (g). Bounded by +-1000.
+
+    ## Rewards
+    The sum of these terms, each in `info` as `reward_<name>` (dt is the 20 ms control step):
+    - `impact`: -impact_weight * max(0, load - 1)^2 * dt, the load being the payload's upward
+      acceleration plus g, in g (1 at rest, 0 in free fall), from its mean velocity change
+      over the control step;
     - `bounce`: -bounce_weight * max(0, centroid upward speed) * dt while the body is in the
-      air (its lowest point above `bounce_clearance`) after it first touched
-    - `shape`: -shape_weight * mean |cell volume ratio - 1| * dt
-    - `settled`: +settle_bonus on the step it settles (success)
-    - `collapse`: -collapse_penalty on the step a cell falls below min_volume_ratio (failure)
+      air (its lowest point above `bounce_clearance`) after it first touched;
+    - `shape`: -shape_weight * mean |cell volume ratio - 1| * dt;
+    - `settled`: +settle_bonus on the step it settles (success);
+    - `collapse`: -collapse_penalty on the step a cell falls below `min_volume_ratio` (failure);
+    - `unstable`, `escaped`: -10 if the simulation blows up or the body leaves the arena.
+
+    ## Starting State
+    The body at rest in shape, its lowest particle at a height drawn from
+    `drop_height_range` (1 to 2 m), tilted by a random rotation of up to `max_tilt` (0.2 rad),
+    with a lateral velocity of up to `max_lateral_speed` (0.5 m/s) in a random direction.
+
+    ## Episode End
+    Terminated when it has settled (touched, every particle slower than `settle_speed`, every
+    cell within `settle_shape_tolerance` of its rest volume: `is_success`), when a cell
+    collapses, when the simulation becomes unstable or the body leaves the arena. Truncated
+    after 250 steps (5 s) by `gymnasium.make`'s TimeLimit.
+
+    ## Arguments
+    The env's keyword arguments (body, resolution, size, mass, k_regular, k_face, k_diagonal,
+    damping, stiffness_damping, drag, dt, substeps, integrator, action_mode, force_mode,
+    max_force, stiffness_range, mass_range, stiffness_scale_range, arena_size, render_mode,
+    ...) and this task's: drop_height_range, max_tilt, max_lateral_speed, impact_weight (2),
+    bounce_weight (5), shape_weight (2), settle_bonus (5), collapse_penalty (10),
+    min_volume_ratio (0.3), settle_speed (0.05 m/s), settle_shape_tolerance (0.03),
+    bounce_clearance (0.01 m). Invalid values raise ValueError naming the argument.
+
+    ## Version History
+    - v0: initial version.
     """
 
     default_action_mode = "stiffness"

@@ -241,3 +241,13 @@ def test_human_render_mode_shows_frames_headless():
     image = env.unwrapped._window._image.get_array()
     assert image.shape == (96, 96, 3)
     env.close()
+
+
+@pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight"])
+def test_task_docstrings_follow_gymnasiums_format(task):
+    import msenv.tasks
+
+    doc = getattr(msenv.tasks, task).__doc__
+    for heading in ("Description", "Action Space", "Observation Space", "Rewards",
+                    "Starting State", "Episode End", "Arguments", "Version History"):
+        assert f"## {heading}" in doc, heading
