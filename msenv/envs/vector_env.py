@@ -191,8 +191,7 @@ class MassSpringVectorEnv(VectorEnv):
         self.sim.step(self.substeps, forces=None if self.action_mode == "stiffness" else self._forces)
         self._elapsed += 1
 
-        terms = self.task.reward_terms(self.sim, actions)
-        terminated, success = self.task.termination(self.sim)
+        terms, terminated, success = self.task.outcome(self.sim, actions)
         unstable = self.sim.unstable
         centroid = self.sim.centroid()
         limit = self.arena_size

@@ -1,4 +1,4 @@
-"""Tasks: initial state, observation extras, reward terms and termination, one module each."""
+"""Tasks: initial state, observation extras, reward terms and episode ends, one module each."""
 
 from msenv.tasks.base import Task
 from msenv.tasks.hold_height import HoldHeight

@@ -1,7 +1,7 @@
 """The Task interface: what a task adds to the physics, for a batch of B environments.
 
 A task sets each episode's initial state, adds a few observation entries, and turns the
-simulator's named queries into reward terms and termination. It never touches integrator
+simulator's named queries into reward terms and episode ends. It never touches integrator
 internals nor indexes particle arrays by hand (dm_control's Physics / Task split).
 """
 
@@ -46,15 +46,13 @@ class Task:
         """Low and high bounds of the extra entries, each (len(extra_names),)."""
         return np.zeros(0), np.zeros(0)
 
-    def reward_terms(self, sim: Simulator, action: np.ndarray) -> dict[str, np.ndarray]:
-        """Reward terms, each (B,), after a step; `action` is the (B, A) action in [-1, 1]."""
-        raise NotImplementedError
+    def outcome(self, sim: Simulator, action: np.ndarray):
+        """(terms, terminated, success) after a step; `action` is the (B, A) action in [-1, 1].
 
-    def termination(self, sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
-        """(terminated, success), each (B,) bool, after a step.
-
-        `success` is whether the episode counts as a success if it ends now (by termination
-        or by the time limit)."""
+        terms: dict of reward terms, each (B,); terminated, success: (B,) bool, `success`
+        being whether the episode counts as a success if it ends now (by termination or by
+        the time limit). One method, because rewards and ends are judged from the same state.
+        """
         raise NotImplementedError
 
 

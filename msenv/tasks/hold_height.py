@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from msenv.physics.params import check_range
 from msenv.tasks.base import Task, check_interval
 
 
@@ -63,15 +64,9 @@ class HoldHeight(Task):
     def __init__(self, target_range=None, ctrl_weight: float = 0.05, tolerance: float = 0.05,
                  hold_time: float = 1.0):
         self.target_range = target_range
-        if not float(ctrl_weight) >= 0.0:
-            raise ValueError(f"ctrl_weight must be in [0, inf), got {ctrl_weight!r}")
-        self.ctrl_weight = float(ctrl_weight)
-        if not float(tolerance) > 0.0:
-            raise ValueError(f"tolerance must be in (0, inf), got {tolerance!r}")
-        self.tolerance = float(tolerance)
-        if not float(hold_time) > 0.0:
-            raise ValueError(f"hold_time must be in (0, inf), got {hold_time!r}")
-        self.hold_time = float(hold_time)
+        self.ctrl_weight = check_range("ctrl_weight", ctrl_weight, 0.0, np.inf)
+        self.tolerance = check_range("tolerance", tolerance, 0.0, np.inf, False)
+        self.hold_time = check_range("hold_time", hold_time, 0.0, np.inf, False)
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
@@ -101,15 +96,13 @@ class HoldHeight(Task):
     def extra_bounds(self):
         return np.array([0.0, -1000.0]), np.array([100.0, 1000.0])
 
-    def reward_terms(self, sim, action):
+    def outcome(self, sim, action):
         error = np.abs(sim.centroid()[:, 1] - self.targets)
         self.steps_within = np.where(error < self.tolerance, self.steps_within + 1, 0)
         dt = self.control_dt
-        return {
+        terms = {
             "height": -error * dt,
             "ctrl": -self.ctrl_weight * np.add.reduce(action * action, axis=1)
                     * (dt / action.shape[1]),
         }
-
-    def termination(self, sim):
-        return np.zeros(self.num_envs, dtype=bool), self.steps_within >= self.hold_steps
+        return terms, np.zeros(self.num_envs, dtype=bool), self.steps_within >= self.hold_steps

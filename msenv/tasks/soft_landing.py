@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from msenv.physics.params import check_range
 from msenv.tasks.base import Task, check_interval, random_rotation
 
 G = 9.81
@@ -81,24 +82,18 @@ class SoftLanding(Task):
                  min_volume_ratio: float = 0.3, settle_speed: float = 0.05,
                  settle_shape_tolerance: float = 0.03, bounce_clearance: float = 0.01):
         self.drop_height_range = check_interval("drop_height_range", drop_height_range, 0.0, 100.0)
-        self.max_tilt = _non_negative("max_tilt", max_tilt)
-        self.max_lateral_speed = _non_negative("max_lateral_speed", max_lateral_speed)
-        self.impact_weight = _non_negative("impact_weight", impact_weight)
-        self.bounce_weight = _non_negative("bounce_weight", bounce_weight)
-        self.shape_weight = _non_negative("shape_weight", shape_weight)
-        self.settle_bonus = _non_negative("settle_bonus", settle_bonus)
-        self.collapse_penalty = _non_negative("collapse_penalty", collapse_penalty)
-        if not 0.0 <= min_volume_ratio < 1.0:
-            raise ValueError(f"min_volume_ratio must be in [0, 1), got {min_volume_ratio!r}")
-        self.min_volume_ratio = float(min_volume_ratio)
-        if not settle_speed > 0.0:
-            raise ValueError(f"settle_speed must be in (0, inf), got {settle_speed!r}")
-        self.settle_speed = float(settle_speed)
-        if not 0.0 < settle_shape_tolerance < 1.0:
-            raise ValueError(
-                f"settle_shape_tolerance must be in (0, 1), got {settle_shape_tolerance!r}")
-        self.settle_shape_tolerance = float(settle_shape_tolerance)
-        self.bounce_clearance = _non_negative("bounce_clearance", bounce_clearance)
+        self.max_tilt = check_range("max_tilt", max_tilt, 0.0, np.inf)
+        self.max_lateral_speed = check_range("max_lateral_speed", max_lateral_speed, 0.0, np.inf)
+        self.impact_weight = check_range("impact_weight", impact_weight, 0.0, np.inf)
+        self.bounce_weight = check_range("bounce_weight", bounce_weight, 0.0, np.inf)
+        self.shape_weight = check_range("shape_weight", shape_weight, 0.0, np.inf)
+        self.settle_bonus = check_range("settle_bonus", settle_bonus, 0.0, np.inf)
+        self.collapse_penalty = check_range("collapse_penalty", collapse_penalty, 0.0, np.inf)
+        self.min_volume_ratio = check_range("min_volume_ratio", min_volume_ratio, 0.0, 1.0)
+        self.settle_speed = check_range("settle_speed", settle_speed, 0.0, np.inf, False)
+        self.settle_shape_tolerance = check_range("settle_shape_tolerance",
+                                                  settle_shape_tolerance, 0.0, 1.0, False)
+        self.bounce_clearance = check_range("bounce_clearance", bounce_clearance, 0.0, np.inf)
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
@@ -117,14 +112,12 @@ class SoftLanding(Task):
         speed = rng.uniform(0.0, self.max_lateral_speed)
         velocity = speed * np.array([np.cos(heading), 0.0, np.sin(heading)])
         self.touched[index] = False
-        self._ends = None
         self.payload_velocity[index] = 0.0
         self.load[index] = 0.0
         return positions, np.broadcast_to(velocity, positions.shape)
 
     def before_step(self, sim):
         self.payload_velocity = sim.centroid_velocity(self.payload)[:, 1]
-        self._ends = None
 
     def extras(self, sim):
         return np.stack([sim.lowest_height(), self.load], axis=1)
@@ -132,7 +125,7 @@ class SoftLanding(Task):
     def extra_bounds(self):
         return np.array([-1.0, -100.0]), np.array([100.0, 100.0])
 
-    def reward_terms(self, sim, action):
+    def outcome(self, sim, action):
         dt = self.control_dt
         after = sim.centroid_velocity(self.payload)[:, 1]
         self.load = (after - self.payload_velocity) / (dt * G) + 1.0
@@ -143,32 +136,14 @@ class SoftLanding(Task):
         ratios = sim.volume_ratio()
         error = np.abs(ratios - 1.0)
         shape_error = np.add.reduce(error, axis=1) * (1.0 / error.shape[1])
-        terminated, success = self._ends = self._termination(sim, ratios, error)
-        return {
-            "impact": -self.impact_weight * np.maximum(self.load - 1.0, 0.0) ** 2 * dt,
-            "bounce": -self.bounce_weight * rising * dt,
-            "shape": -self.shape_weight * shape_error * dt,
-            "settled": self.settle_bonus * success,
-            "collapse": -self.collapse_penalty * (terminated & ~success),
-        }
-
-    def termination(self, sim):
-        # reward_terms has judged this step already (the env calls it first): reuse that.
-        if getattr(self, "_ends", None) is not None:
-            return self._ends
-        ratios = sim.volume_ratio()
-        return self._termination(sim, ratios, np.abs(ratios - 1.0))
-
-    def _termination(self, sim, ratios, error):
-        """(terminated, success) from the cells' volume ratios and |ratio - 1|, (B, C) each."""
         collapsed = ratios.min(axis=1) < self.min_volume_ratio
         settled = (self.touched & (sim.max_speed() < self.settle_speed)
                    & (error.max(axis=1) < self.settle_shape_tolerance) & ~collapsed)
-        return collapsed | settled, settled
-
-
-def _non_negative(name: str, value) -> float:
-    value = float(value)
-    if not value >= 0.0:
-        raise ValueError(f"{name} must be in [0, inf), got {value!r}")
-    return value
+        terms = {
+            "impact": -self.impact_weight * np.maximum(self.load - 1.0, 0.0) ** 2 * dt,
+            "bounce": -self.bounce_weight * rising * dt,
+            "shape": -self.shape_weight * shape_error * dt,
+            "settled": self.settle_bonus * settled,
+            "collapse": -self.collapse_penalty * collapsed,
+        }
+        return terms, collapsed | settled, settled
