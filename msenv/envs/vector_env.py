@@ -13,7 +13,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.physics.params import check_range
+from msenv.physics.params import check_integer, check_range
 from msenv.tasks.base import Task, check_interval
 
 ACTION_MODES = ("stiffness", "force")
@@ -59,10 +59,8 @@ class MassSpringVectorEnv(VectorEnv):
                  max_episode_steps: int | None = None, arena_size: float = 20.0,
                  render_mode: str | None = None, render_width: int = 480,
                  render_height: int = 480):
-        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
-        if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-            raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
+        num_envs = check_integer("num_envs", num_envs)
+        substeps = check_integer("substeps", substeps)
         action_mode = task.default_action_mode if action_mode is None else action_mode
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {', '.join(map(repr, ACTION_MODES))}, "
@@ -71,10 +69,8 @@ class MassSpringVectorEnv(VectorEnv):
         if force_mode not in FORCE_MODES:
             raise ValueError(f"force_mode must be one of {', '.join(map(repr, FORCE_MODES))}, "
                              f"got {force_mode!r}")
-        if max_episode_steps is not None and (int(max_episode_steps) != max_episode_steps
-                                              or max_episode_steps < 1):
-            raise ValueError(
-                f"max_episode_steps must be an integer in [1, inf) or None, got {max_episode_steps!r}")
+        if max_episode_steps is not None:
+            max_episode_steps = check_integer("max_episode_steps", max_episode_steps)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
@@ -96,12 +92,12 @@ class MassSpringVectorEnv(VectorEnv):
                                stiffness_damping=stiffness_damping, drag=drag, dt=dt,
                                integrator=integrator)
         self.body = make_body(body, resolution, size)
-        self.num_envs = int(num_envs)
-        self.substeps = int(substeps)
+        self.num_envs = num_envs
+        self.substeps = substeps
         self.control_dt = self.substeps * params.dt
         self.action_mode = action_mode
         self.force_mode = force_mode
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
         self.render_size = (int(render_height), int(render_width))
         self.sim = Simulator(self.body, params, num_envs=self.num_envs)

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from msenv.physics.params import check_integer
+
 __all__ = ["SpringType", "Body"]
 
 
@@ -219,8 +221,7 @@ class Body:
     @classmethod
     def cube(cls, size: float = 1.0, resolution: int = 1, origin=(0.0, 0.0, 0.0)) -> "Body":
         """A cube of edge `size` m made of resolution^3 cells; `origin` is its min corner."""
-        if isinstance(resolution, bool) or int(resolution) != resolution or resolution < 1:
-            raise ValueError(f"resolution must be an integer in [1, inf), got {resolution!r}")
+        resolution = check_integer("resolution", resolution)
         if not (np.isfinite(size) and size > 0):
             raise ValueError(f"size must be in (0, inf), got {size!r}")
         n = int(resolution)

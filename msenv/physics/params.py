@@ -46,6 +46,17 @@ def check_range(name: str, value, low: float, high: float, low_inclusive=True,
     return number
 
 
+def check_integer(name: str, value, low: int = 1) -> int:
+    """Return `value` as an int, or raise ValueError naming `name` and the range [low, inf)."""
+    try:
+        whole = not isinstance(value, bool) and int(value) == value
+    except (TypeError, ValueError, OverflowError):
+        whole = False
+    if not whole or value < low:
+        raise ValueError(f"{name} must be an integer in [{low}, inf), got {value!r}")
+    return int(value)
+
+
 @dataclass(frozen=True)
 class PhysicsParams:
     """Parameters of the mass-spring model (SI units; y is up, the floor is y = 0).
@@ -104,10 +115,8 @@ class PhysicsParams:
                 f"integrator must be one of {', '.join(map(repr, INTEGRATORS))}, "
                 f"got {self.integrator!r}"
             )
-        iterations = self.cg_max_iterations
-        if isinstance(iterations, bool) or int(iterations) != iterations or iterations < 1:
-            raise ValueError(f"cg_max_iterations must be an integer in [1, inf), got {iterations!r}")
-        object.__setattr__(self, "cg_max_iterations", int(iterations))
+        object.__setattr__(self, "cg_max_iterations",
+                           check_integer("cg_max_iterations", self.cg_max_iterations))
 
     def replace(self, **changes) -> "PhysicsParams":
         """A copy with some fields changed (validated again)."""

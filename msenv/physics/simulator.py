@@ -6,7 +6,7 @@ import numpy as np
 
 from msenv.physics import kernels
 from msenv.physics.body import Body, cell_volumes
-from msenv.physics.params import INTEGRATORS, PhysicsParams, check_range
+from msenv.physics.params import INTEGRATORS, PhysicsParams, check_integer, check_range
 
 __all__ = ["Simulator"]
 
@@ -38,10 +38,8 @@ class Simulator:
         params = PhysicsParams() if params is None else params
         if not isinstance(params, PhysicsParams):
             raise ValueError(f"params must be a PhysicsParams, got {type(params).__name__}")
-        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
         self.body = body
-        self.num_envs = b = int(num_envs)
+        self.num_envs = b = check_integer("num_envs", num_envs)
         n, s = body.num_particles, body.num_springs
         self._springs = np.ascontiguousarray(body.springs, dtype=np.int64)
         self._types = np.ascontiguousarray(body.spring_types, dtype=np.int64)
@@ -217,9 +215,7 @@ class Simulator:
         the substeps; None for none.
         """
         if substeps.__class__ is not int or substeps < 1:  # the common case costs one check
-            if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-                raise ValueError(f"substeps must be an integer in [1, inf), got {substeps!r}")
-            substeps = int(substeps)
+            substeps = check_integer("substeps", substeps)
         if forces is None:
             if not self._ext_is_zero:
                 self._ext.fill(0.0)

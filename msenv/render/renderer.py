@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.transforms import IdentityTransform
 
 from msenv.physics import Body
+from msenv.physics.params import check_integer
 
 __all__ = ["Renderer", "STYLES", "SPRING_COLORINGS", "tile_frames"]
 
@@ -88,10 +89,8 @@ class Renderer:
                  strain_range: float = 0.2, azimuth: float = 35.0, elevation: float = 22.0,
                  distance: float = 4.5, fov: float = 45.0, target_height: float = 0.6,
                  light=(0.6, 1.0, 0.8), ambient: float = 0.45, diffuse: float = 0.6):
-        for name, value in [("width", width), ("height", height)]:
-            if isinstance(value, bool) or int(value) != value or value < 16:
-                raise ValueError(f"{name} must be an integer in [16, inf), got {value!r}")
-        self.width, self.height = int(width), int(height)
+        self.width = check_integer("width", width, 16)
+        self.height = check_integer("height", height, 16)
         self.style = style
         self.spring_colors = spring_colors
         self.mass_size = mass_size
