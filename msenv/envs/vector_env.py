@@ -116,11 +116,9 @@ class MassSpringVectorEnv(VectorEnv):
             action_size = 3 if force_mode == "body" else 3 * n
         self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
         extra_low, extra_high = task.extra_bounds()
-        state_size = 6 + 6 * n
-        low = np.concatenate([np.full(state_size, -OBSERVATION_LIMIT), np.full(3, -OBSERVATION_LIMIT),
-                              extra_low]).astype(np.float32)
-        high = np.concatenate([np.full(state_size, OBSERVATION_LIMIT), np.full(3, OBSERVATION_LIMIT),
-                               extra_high]).astype(np.float32)
+        core = 6 + 6 * n + 3  # particle state and spring constants
+        low = np.concatenate([np.full(core, -OBSERVATION_LIMIT), extra_low]).astype(np.float32)
+        high = np.concatenate([np.full(core, OBSERVATION_LIMIT), extra_high]).astype(np.float32)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -198,8 +196,9 @@ class MassSpringVectorEnv(VectorEnv):
         terms["escaped"] = -ESCAPE_PENALTY * (escaped & ~unstable)
         terminated = terminated | unstable | escaped
         success = success & ~unstable & ~escaped
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        else:
             truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
         any_resetting = resetting.any()
         if any_resetting:
@@ -220,7 +219,9 @@ class MassSpringVectorEnv(VectorEnv):
         infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
         infos["is_success"] = success & done
         infos["_is_success"] = done
-        return self._observation(), rewards, terminated, truncated, infos
+        # The centroid of the escape check is still current unless envs were just reset.
+        obs = self._observation(None if any_resetting else centroid)
+        return obs, rewards, terminated, truncated, infos
 
     def _apply(self, actions: np.ndarray) -> None:
         """Turn normalized actions into spring constants or external forces."""
@@ -241,13 +242,14 @@ class MassSpringVectorEnv(VectorEnv):
         low, high = self._log_stiffness_range
         return 2.0 * (np.log(stiffness) - low) / (high - low) - 1.0
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self, centroid: np.ndarray | None = None) -> np.ndarray:
+        """The (B, D) float32 observations; `centroid`: sim.centroid() if already computed."""
         sim = self.sim
         n3 = 3 * self.body.num_particles
         obs = np.empty((self.num_envs, self._obs_low.size))
+        obs[:, 0:3] = sim.centroid() if centroid is None else centroid
         centroid = obs[:, 0:3]
         velocity = obs[:, 3:6]
-        centroid[:] = sim.centroid()
         velocity[:] = sim.centroid_velocity()
         np.subtract(sim.x, centroid[:, None, :], out=obs[:, 6:6 + n3].reshape(-1, n3 // 3, 3))
         np.subtract(sim.v, velocity[:, None, :],
