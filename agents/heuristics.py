@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import itertools
 
-import gymnasium as gym
 import numpy as np
 
-import msenv  # noqa: F401  (registers the ids)
+from agents.rollout import first_episodes
 
 # Observation layout of the msenv envs (see MassSpringVectorEnv): centroid velocity at 3:6,
 # then the task's extras last; SoftLanding's extras are (lowest_height, payload_load).
@@ -79,17 +78,7 @@ def episode_returns(policy, seeds, env_id="msenv/SoftLanding-v0", **kwargs):
 
     policy: maps (E, D) observations to (E, A) actions.
     """
-    venv = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point",
-                        **kwargs)
-    obs, _ = venv.reset(seed=list(seeds))
-    returns = np.zeros(len(seeds))
-    done = np.zeros(len(seeds), dtype=bool)
-    success = np.zeros(len(seeds), dtype=bool)
-    while not done.all():
-        obs, rewards, terminated, truncated, infos = venv.step(policy(obs))
-        returns += rewards * ~done
-        success |= infos["is_success"] & ~done
-        done |= terminated | truncated
+    returns, success, _ = first_episodes(policy, seeds, env_id, **kwargs)
     return returns, success
 
 

@@ -80,9 +80,8 @@ def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict,
         success.append(np.array(result["successes"]))
         walls.append(json.loads((run_dir / "eval.json").read_text())["train_wall_s"])
         run_dirs.append(run_dir)
-    algo = load_config(config_path).algo
-    timesteps = load_config(config_path).total_timesteps
-    row = _row(f"{algo} ({len(seeds)} seeds, {timesteps:,} steps)", np.concatenate(returns),
+    row = _row(f"{config.algo} ({len(seeds)} seeds, {config.total_timesteps:,} steps)",
+               np.concatenate(returns),
                np.concatenate(success), f"msenv-train configs/{config_name}.yaml --seed S",
                train_s=float(np.mean(walls)))
     row["per_seed_mean_return"] = [float(r.mean()) for r in returns]

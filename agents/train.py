@@ -18,6 +18,7 @@ import numpy as np
 import yaml
 
 from agents.config import TrainConfig, algorithm, from_dict, load_config, policy_kwargs
+from agents.rollout import first_episodes
 
 
 # ------------------------------------------------------------------------------- evaluation
@@ -28,27 +29,15 @@ def evaluate(model, config: TrainConfig, normalizer=None, episodes: int | None =
     Env i is seeded seed + i, so the same model, statistics and seed give the same numbers.
     per_episode=True adds the lists "returns" and "successes".
     """
-    from msenv.sb3 import make_vec_env
-
     episodes = config.eval.episodes if episodes is None else int(episodes)
     seed = config.eval.seed if seed is None else int(seed)
-    venv = make_vec_env(config.env.id, num_envs=episodes, **config.env.kwargs)
-    venv.seed(seed)
-    obs = venv.reset()
-    returns = np.zeros(episodes)
-    lengths = np.zeros(episodes, dtype=np.int64)
-    success = np.zeros(episodes, dtype=bool)
-    done = np.zeros(episodes, dtype=bool)
-    while not done.all():
+
+    def policy(obs):
         inputs = normalizer.normalize_obs(obs) if normalizer is not None else obs
-        actions, _ = model.predict(inputs, deterministic=True)
-        obs, rewards, dones, infos = venv.step(actions)
-        returns += rewards * ~done
-        lengths += ~done
-        for i in np.flatnonzero(dones & ~done):
-            success[i] = bool(infos[i].get("is_success", False))
-        done |= dones
-    venv.close()
+        return model.predict(inputs, deterministic=True)[0]
+
+    returns, success, lengths = first_episodes(policy, range(seed, seed + episodes),
+                                               config.env.id, **config.env.kwargs)
     result = dict(mean_return=float(returns.mean()), std_return=float(returns.std()),
                   success_rate=float(success.mean()), episodes=episodes, seed=seed,
                   mean_length=float(lengths.mean()))
