@@ -50,14 +50,14 @@ CONTROLS = (
     ("quit", "Quit", ("q", "escape"), "quit", "close the viewer"),
 )
 
-# (name, label, low, high, PhysicsParams field, log10 scale): the sliders, top to bottom.
+# (PhysicsParams field, label, low, high, log10 scale): the sliders, top to bottom.
 SLIDERS = (
-    ("mass", "particle mass [kg]", 0.1, 10.0, "mass", False),
-    ("k_regular", "log10 k regular [N/m]", 1.0, 5.0, "k_regular", True),
-    ("k_face", "log10 k face [N/m]", 1.0, 5.0, "k_face", True),
-    ("k_diagonal", "log10 k diagonal [N/m]", 1.0, 5.0, "k_diagonal", True),
-    ("damping", "spring damping [N s/m]", 0.0, 50.0, "damping", False),
-    ("drag", "drag [N s/m]", 0.0, 5.0, "drag", False),
+    ("mass", "particle mass [kg]", 0.1, 10.0, False),
+    ("k_regular", "log10 k regular [N/m]", 1.0, 5.0, True),
+    ("k_face", "log10 k face [N/m]", 1.0, 5.0, True),
+    ("k_diagonal", "log10 k diagonal [N/m]", 1.0, 5.0, True),
+    ("damping", "spring damping [N s/m]", 0.0, 50.0, False),
+    ("drag", "drag [N s/m]", 0.0, 5.0, False),
 )
 
 
@@ -138,13 +138,13 @@ class Viewer:
         self.figure.canvas.mpl_connect("key_press_event", self._on_key)
 
         self.sliders = {}
-        for row, (name, label, low, high, field, log) in enumerate(SLIDERS):
+        for row, (field, label, low, high, log) in enumerate(SLIDERS):
             axes = self.figure.add_axes((0.36, 0.25 - row * 0.042, 0.5, 0.03))
             value = getattr(self.params, field)
             slider = Slider(axes, label, low, high, valinit=np.log10(value) if log else value)
             slider.on_changed(lambda value, field=field, log=log:
                               self._set_param(field, 10.0 ** value if log else value))
-            self.sliders[name] = slider
+            self.sliders[field] = slider
         self.figure.canvas.mpl_connect("close_event", lambda event: self._stop())
         self.redraw()
 
@@ -223,8 +223,10 @@ class Viewer:
         self._set_time_step(self.params.dt / TIME_STEP_FACTOR)
 
     def _set_time_step(self, dt: float) -> None:
-        if dt <= 1.0:  # PhysicsParams' upper bound; beyond it the button does nothing
+        try:
             self._set_param("dt", dt)
+        except ValueError:  # past PhysicsParams' range for dt: the button does nothing
+            pass
 
     def set_mass(self, mass: float) -> None:
         """Set the mass of every particle in kg."""
