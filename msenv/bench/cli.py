@@ -32,22 +32,26 @@ def machine() -> dict:
     info = dict(cpu=cpu, cores=os.cpu_count(), python=platform.python_version(),
                 numpy=numpy.__version__, numba=numba.__version__,
                 numba_threads=numba.get_num_threads())
-    try:  # other work on the machine distorts every figure: record how busy it was
-        info["load_average_1min"] = round(os.getloadavg()[0], 2)
-    except OSError:
-        pass
+    load = load_average()  # other work on the machine distorts every figure: record it
+    if load is not None:
+        info["load_average_1min"] = load
     for name in _OPTIONAL:
         try:
-            info[name] = importlib.import_module(name).__version__
+            module = importlib.import_module(name)
         except Exception:  # noqa: BLE001 - not installed, or broken: leave it out
-            pass
-    try:
-        import torch
-
-        info["torch_threads"] = torch.get_num_threads()
-    except Exception:  # noqa: BLE001
-        pass
+            continue
+        info[name] = module.__version__
+        if name == "torch":
+            info["torch_threads"] = module.get_num_threads()
     return info
+
+
+def load_average() -> float | None:
+    """The 1-minute load average, or None where the platform has none."""
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        return None
 
 
 def _format(value) -> str:
@@ -89,7 +93,7 @@ def main(argv=None) -> None:
     if args.no_figure:
         figure = None
 
-    load_at_start = round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None
+    load_at_start = load_average()
     rows, tables, seconds = [], [], {}
     for section in sections:
         module = importlib.import_module(f"msenv.bench.{section}")

@@ -20,11 +20,12 @@ repeat; each is the median of its repeats.
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 import numpy as np
 
-from msenv.bench.timing import interleaved
+from msenv.bench.timing import enter, interleaved
 
 ENV_ID = "msenv/HoldHeight-v0"
 SINGLE_TARGET = 20_000.0  # env steps/s of the single env via gymnasium.make
@@ -121,16 +122,6 @@ def _steps_for(num_envs: int, quick: bool) -> int:
     return max(6, total // num_envs)
 
 
-def _measure(runners: dict, repeats: int) -> dict[str, float]:
-    """Interleaved medians (one pass per repeat), then every runner closed."""
-    try:
-        return interleaved({name: (run, work) for name, (run, work, _) in runners.items()},
-                           repeats, 0.0)
-    finally:
-        for _, _, close in runners.values():
-            close()
-
-
 def run(quick: bool = False) -> list[dict]:
     """All rows of the envs section."""
     from gymnasium.vector import AsyncVectorEnv, SyncVectorEnv
@@ -142,7 +133,9 @@ def run(quick: bool = False) -> list[dict]:
     async_sizes = (2,) if quick else (2, 16)
     cores = os.cpu_count() or 1
 
-    single = _measure({"single": single_runner(4000 if quick else 20000)}, repeats)["single"]
+    with contextlib.ExitStack() as stack:
+        runner = enter(stack, single_runner(4000 if quick else 20000))
+        single = interleaved({"single": runner}, repeats, 0.0)["single"]
     rows = [dict(section="envs", name="gymnasium.make single env (default wrappers)",
                  num_envs=1, processes=1, env_steps_per_s=single,
                  target=f">= {SINGLE_TARGET:,.0f} steps/s",
@@ -150,16 +143,19 @@ def run(quick: bool = False) -> list[dict]:
     native_rows, other_rows = [], []
     for num_envs in native_sizes:
         steps = _steps_for(num_envs, quick)
-        env = native_env(num_envs)
-        runners = {"native": vector_runner(env, steps),
-                   "physics": physics_runner(num_envs, env.unwrapped.substeps, steps)}
-        if num_envs in sync_sizes:
-            sync = SyncVectorEnv([make_single for _ in range(num_envs)])
-            runners["sync"] = vector_runner(sync, max(6, steps // 8))
-        if num_envs in async_sizes:
-            workers = AsyncVectorEnv([make_single for _ in range(num_envs)], context="forkserver")
-            runners["async"] = vector_runner(workers, max(50, steps // 8))
-        rates = _measure(runners, repeats)  # side by side: native, physics, Sync, Async
+        with contextlib.ExitStack() as stack:  # every env closed, even if one fails to start
+            env = native_env(num_envs)
+            runners = {"native": enter(stack, vector_runner(env, steps)),
+                       "physics": enter(stack, physics_runner(num_envs, env.unwrapped.substeps,
+                                                              steps))}
+            if num_envs in sync_sizes:
+                sync = SyncVectorEnv([make_single for _ in range(num_envs)])
+                runners["sync"] = enter(stack, vector_runner(sync, max(6, steps // 8)))
+            if num_envs in async_sizes:
+                workers = AsyncVectorEnv([make_single for _ in range(num_envs)],
+                                         context="forkserver")
+                runners["async"] = enter(stack, vector_runner(workers, max(50, steps // 8)))
+            rates = interleaved(runners, repeats, 0.0)  # native, physics, Sync, Async in turns
         rate = rates["native"]
         row = dict(section="envs", name="native vector env (make_vec, vector_entry_point)",
                    num_envs=num_envs, processes=1, env_steps_per_s=rate,

@@ -21,7 +21,6 @@ import os
 
 import numpy as np
 
-from msenv.bench.timing import median_rate
 from msenv.physics import Body, PhysicsParams, Simulator
 
 SUBSTEPS_PER_CALL = 10
@@ -39,11 +38,6 @@ except ImportError:  # pragma: no cover - exercised only without the bench extra
 def available() -> bool:
     """Whether MuJoCo can be imported."""
     return mujoco is not None
-
-
-def version() -> str | None:
-    """MuJoCo's version, or None when it is not installed."""
-    return None if mujoco is None else mujoco.__version__
 
 
 def _num(value: float) -> str:
@@ -146,11 +140,6 @@ def single_runner(resolution: int):
     return run, body.num_particles * SUBSTEPS_PER_CALL
 
 
-def single_rate(resolution: int, repeats: int, min_seconds: float) -> float:
-    """Particle-substeps/s of one model in this process."""
-    return median_rate(*single_runner(resolution), repeats, min_seconds)
-
-
 def _cycle_states(model, count: int) -> np.ndarray:
     """`count` full physics states spread evenly over one fall-land-rest cycle."""
     data = mujoco.MjData(model)
@@ -191,13 +180,3 @@ def batch_runner(resolution: int, num_envs: int, nthread: int | None = None):
 
     run()  # thread start-up outside the timing
     return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL, pool.close
-
-
-def batch_rate(resolution: int, num_envs: int, repeats: int, min_seconds: float,
-               nthread: int | None = None) -> float:
-    """Particle-substeps/s of B bodies on `nthread` threads (one per core by default)."""
-    run, work, close = batch_runner(resolution, num_envs, nthread)
-    try:
-        return median_rate(run, work, repeats, min_seconds)
-    finally:
-        close()

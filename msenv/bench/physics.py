@@ -17,6 +17,7 @@ import tempfile
 from msenv.bench.naive import Volume
 from msenv.bench.timing import interleaved, median_rate
 from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.physics.simulator import _PARALLEL_MIN_BODIES
 
 SUBSTEPS_PER_CALL = 10
 
@@ -31,29 +32,25 @@ def naive_rate(resolution: int, repeats: int, min_seconds: float) -> float:
 
 
 def simulator_runner(resolution: int, num_envs: int, integrator: str = "semi-implicit"):
-    """(run, work): Simulator.step(10) on B cubes falling from 1 m, reset every 2 s."""
+    """(run, work): Simulator.step(10) on B cubes falling from 1 m, reset every CYCLE_SECONDS."""
     body = Body.cube(resolution=resolution).translated((0.0, 1.0, 0.0))
     sim = Simulator(body, PhysicsParams(integrator=integrator), num_envs=num_envs)
     sim.step(SUBSTEPS_PER_CALL)  # compile or load the kernel outside the timing
 
-    calls = [0]
-    cycle = round(2.0 / (sim.params.dt * SUBSTEPS_PER_CALL))
+    from msenv.bench.mujoco_peer import CYCLE_SECONDS
+
+    calls = 0
+    cycle = round(CYCLE_SECONDS / (sim.params.dt * SUBSTEPS_PER_CALL))
 
     def run():
+        nonlocal calls
         sim.step(SUBSTEPS_PER_CALL)
-        calls[0] += 1
-        if calls[0] == cycle:  # every 2 s, back to the drop: keep the cubes near the floor
-            calls[0] = 0
+        calls += 1
+        if calls == cycle:  # back to the drop, as MuJoCo's runner: keep the cubes near the floor
+            calls = 0
             sim.reset()
 
     return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
-
-
-def simulator_rate(resolution: int, num_envs: int, repeats: int, min_seconds: float,
-                   integrator: str = "semi-implicit") -> float:
-    """Particle-substeps per second of Simulator.step(10) on B cubes."""
-    run, work = simulator_runner(resolution, num_envs, integrator)
-    return median_rate(run, work, repeats, min_seconds)
 
 
 _FIRST_STEP = (
@@ -77,8 +74,6 @@ def first_call_seconds(cache_dir: str | None, num_envs: int = 1) -> float:
 def _threads(num_envs: int) -> int:
     """Threads the Simulator steps B bodies on (one below its parallel threshold)."""
     import numba
-
-    from msenv.physics.simulator import _PARALLEL_MIN_BODIES
 
     return numba.get_num_threads() if num_envs >= _PARALLEL_MIN_BODIES else 1
 
@@ -143,20 +138,17 @@ def _spring_check_row() -> dict:
                 + "; deformed cube, 0.3 s free fall: largest position gap to msenv")
 
 
-def mujoco_rows(quick: bool, msenv_rates: dict, repeats: int, min_seconds: float) -> list[dict]:
-    """The MuJoCo peer's rows alone (msenv's rates given), or one row saying it is missing."""
+def peer_rows(quick: bool, measured: dict) -> list[dict]:
+    """The MuJoCo peer's rows, or one row saying it is missing.
+
+    measured: (resolution, B) -> (threads, MuJoCo rate, msenv rate), taken interleaved in `run`.
+    """
     from msenv.bench import mujoco_peer
 
     if not mujoco_peer.available():
         return [_missing_mujoco_row()]
-    rows = [_spring_check_row()]
-    for resolution, num_envs in _mujoco_cases(quick):
-        with contextlib.ExitStack() as stack:
-            run, work, threads = _mujoco_runner(resolution, num_envs, stack)
-            rate = median_rate(run, work, repeats, min_seconds)
-        rows.append(_mujoco_row(resolution, num_envs, threads, rate,
-                                msenv_rates[resolution, num_envs]))
-    return rows
+    return [_spring_check_row()] + [_mujoco_row(resolution, num_envs, *measured[resolution, num_envs])
+                                    for resolution, num_envs in _mujoco_cases(quick)]
 
 
 def _missing_mujoco_row() -> dict:
@@ -176,7 +168,7 @@ def run(quick: bool = False) -> list[dict]:
                      particle_substeps_per_s=naive, body_substeps_per_s=naive / 8,
                      ratio_to_naive=1.0))
     peer_cases = set(_mujoco_cases(quick)) if mujoco_peer.available() else set()
-    peer_rows = [_spring_check_row()] if peer_cases else [_missing_mujoco_row()]
+    measured = {}
     for resolution, num_envs in _cases(quick):
         with contextlib.ExitStack() as stack:
             runners = {"msenv": simulator_runner(resolution, num_envs)}
@@ -192,12 +184,8 @@ def run(quick: bool = False) -> list[dict]:
                          body_substeps_per_s=rates["msenv"] / particles,
                          ratio_to_naive=rates["msenv"] / naive))
         if "mujoco" in rates:
-            peer_rows.append(_mujoco_row(resolution, num_envs, threads, rates["mujoco"],
-                                         rates["msenv"]))
-    # MuJoCo rows in the order of their cases: one model first, then the batches.
-    order = {case: i for i, case in enumerate(_mujoco_cases(quick))}
-    peer_rows[1:] = sorted(peer_rows[1:], key=lambda r: order[r["resolution"], r["num_envs"]])
-    rows += peer_rows
+            measured[resolution, num_envs] = (threads, rates["mujoco"], rates["msenv"])
+    rows += peer_rows(quick, measured)
     with tempfile.TemporaryDirectory() as empty_cache:
         cold = first_call_seconds(empty_cache)
         warm = first_call_seconds(empty_cache)
@@ -226,7 +214,9 @@ def scaling_figure(rows: list[dict], path) -> None:
     left, right = figure.subplots(1, 2)
     style = dict(msenv=dict(color="C0", marker="o"), mujoco=dict(color="C3", marker="s"))
     x, y = series("msenv", resolution=1)
-    left.plot(x, y, label="msenv Simulator (numba, both cores from B = 128)", **style["msenv"])
+    threads = max(r["threads"] for r in rows if r.get("engine") == "msenv" and "threads" in r)
+    left.plot(x, y, label=f"msenv Simulator (numba, {threads} threads from B = {_PARALLEL_MIN_BODIES})",
+              **style["msenv"])
     x, y = series("mujoco", resolution=1)
     if x:
         left.plot(x, y, label="MuJoCo (mj_step at B = 1, rollout threads above)",

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-import time
+import itertools
 
 import numpy as np
 
+from msenv.bench.timing import interleaved
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.render.renderer import FACE, FLOOR, SHADOW, SPRING_TYPE_COLORS, Renderer
+from msenv.render.renderer import (FACE, FLOOR, SHADOW, SPRING_TYPE_COLORS, Renderer,
+                                   canvas_rgb)
 
 SIZE = 480
 FRAMES = 24  # a short fall, cycled, so that every frame shows a new state
@@ -24,8 +26,12 @@ def falling_states(resolution: int) -> list[np.ndarray]:
     return states
 
 
-def naive_frame(body: Body, positions: np.ndarray, style: str) -> np.ndarray:
-    """One frame the naive way: a new figure with 3-D axes, the scene plotted, drawn, read back."""
+def naive_frame(body: Body, positions: np.ndarray, style: str,
+                lighting: Renderer | None = None) -> np.ndarray:
+    """One frame the naive way: a new figure with 3-D axes, the scene plotted, drawn, read back.
+
+    The shaded view uses the light, ambient and diffuse terms of `lighting` (a Renderer).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
@@ -45,8 +51,8 @@ def naive_frame(body: Body, positions: np.ndarray, style: str) -> np.ndarray:
         quads = positions[body.faces]
         normals = np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        light = np.array([0.6, 1.0, 0.8]) / np.linalg.norm([0.6, 1.0, 0.8])
-        intensity = 0.45 + 0.6 * np.maximum(normals @ light, 0.0)
+        lighting = Renderer(body) if lighting is None else lighting
+        intensity = lighting.ambient + lighting.diffuse * np.maximum(normals @ lighting._light, 0.0)
         axes.add_collection3d(Poly3DCollection(xzy[body.faces],
                                                facecolors=np.clip(np.outer(intensity, FACE), 0, 1)))
     axes.add_collection3d(Line3DCollection(xzy[body.springs],
@@ -56,23 +62,14 @@ def naive_frame(body: Body, positions: np.ndarray, style: str) -> np.ndarray:
     axes.set_ylim(centre[2] - 1.5, centre[2] + 1.5)
     axes.set_zlim(0.0, 3.0)
     canvas.draw()
-    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return canvas_rgb(canvas)
 
 
-def _median_fps(draw, states, repeats: int, min_seconds: float) -> float:
-    """Median over `repeats` of frames per second, each over at least `min_seconds`."""
+def _frame_runner(draw, states):
+    """(run, work) drawing the states in turn, one frame per call."""
     draw(states[0])  # first-frame costs (fonts, caches) outside the timing
-    rates = []
-    for _ in range(repeats):
-        count, start = 0, time.perf_counter()
-        while True:
-            draw(states[count % len(states)])
-            count += 1
-            elapsed = time.perf_counter() - start
-            if elapsed >= min_seconds:
-                break
-        rates.append(count / elapsed)
-    return float(np.median(rates))
+    frames = itertools.cycle(states)
+    return (lambda: draw(next(frames))), 1.0
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -84,8 +81,11 @@ def run(quick: bool = False) -> list[dict]:
         states = falling_states(resolution)
         for style in ("springs", "shaded"):
             renderer = Renderer(body, width=SIZE, height=SIZE, style=style)
-            fps = _median_fps(renderer.render, states, repeats, min_seconds)
-            naive = _median_fps(lambda x: naive_frame(body, x, style), states, repeats, min_seconds)
+            rates = interleaved({
+                "msenv": _frame_runner(renderer.render, states),
+                "mplot3d": _frame_runner(lambda x: naive_frame(body, x, style, renderer), states),
+            }, repeats, min_seconds)
+            fps, naive = rates["msenv"], rates["mplot3d"]
             rows.append(dict(section="render", name=f"msenv Renderer, {style} view",
                              resolution=resolution, style=style, size=f"{SIZE}x{SIZE}",
                              fps=fps, mplot3d_fps=naive, ratio_to_mplot3d=fps / naive))

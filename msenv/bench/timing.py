@@ -7,6 +7,7 @@ each figure is the median of its repeats.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from typing import Callable
 
@@ -39,3 +40,10 @@ def interleaved(runners: dict[str, Runner], repeats: int, min_seconds: float) ->
 def median_rate(run: Callable[[], object], work: float, repeats: int, min_seconds: float) -> float:
     """Median over `repeats` of the rate of one runner."""
     return interleaved({"run": (run, work)}, repeats, min_seconds)["run"]
+
+
+def enter(stack: contextlib.ExitStack, runner) -> Runner:
+    """(run, work, close) -> (run, work), `close` called when `stack` exits, error or not."""
+    run, work, close = runner
+    stack.callback(close)
+    return run, work

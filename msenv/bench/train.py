@@ -10,8 +10,10 @@ three taking turns repeat by repeat. The learner runs on one torch thread (see `
 
 from __future__ import annotations
 
+import contextlib
+
 from msenv.bench.envs import ENV_ID, make_single, preload_forkserver
-from msenv.bench.timing import interleaved
+from msenv.bench.timing import enter, interleaved
 
 N_ENVS = 8
 N_STEPS = 64  # per env and rollout: a rollout is N_ENVS * N_STEPS = 512 timesteps
@@ -51,15 +53,9 @@ def train_runner(kind: str, n_envs: int, rollouts: int):
 
 def train_rates(kinds, n_envs: int, rollouts: int, repeats: int) -> dict[str, float]:
     """Timesteps/s of each kind, the kinds taking turns repeat by repeat (median of repeats)."""
-    runners = {}
-    try:
-        for kind in kinds:
-            runners[kind] = train_runner(kind, n_envs, rollouts)
-        return interleaved({kind: (run, work) for kind, (run, work, _) in runners.items()},
-                           repeats, 0.0)
-    finally:
-        for _, _, close in runners.values():
-            close()
+    with contextlib.ExitStack() as stack:
+        runners = {kind: enter(stack, train_runner(kind, n_envs, rollouts)) for kind in kinds}
+        return interleaved(runners, repeats, 0.0)
 
 
 def run(quick: bool = False) -> list[dict]:

@@ -45,6 +45,13 @@ _FIT_MARGIN = 1.15  # the body's bounding sphere fills at most 1 / margin of the
 _QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
 
+def canvas_rgb(canvas) -> np.ndarray:
+    """The (H, W, 3) uint8 image of a drawn Agg canvas (a copy)."""
+    rgba = np.asarray(canvas.buffer_rgba())
+    # Three plane copies stacked: 4x faster than copying the strided rgba[..., :3] view.
+    return np.stack([rgba[..., 0], rgba[..., 1], rgba[..., 2]], axis=-1)
+
+
 def _check_choice(name: str, value, choices) -> str:
     if value not in choices:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
@@ -269,9 +276,7 @@ class Renderer:
             self._springs.set_segments([])
             self._masses.set_offsets(np.zeros((0, 2)))
         self.canvas.draw()
-        rgba = np.asarray(self.canvas.buffer_rgba())
-        # Three plane copies stacked: 4x faster than copying the strided rgba[..., :3] view.
-        return np.stack([rgba[..., 0], rgba[..., 1], rgba[..., 2]], axis=-1)
+        return canvas_rgb(self.canvas)
 
     def _draw_body(self, body: Body, positions: np.ndarray, strain) -> None:
         """Update the shadow, face, spring and mass collections for `positions` (N, 3) in m."""

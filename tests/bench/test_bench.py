@@ -125,5 +125,5 @@ def test_quick_writes_no_figure_by_default(monkeypatch, tmp_path):
 
 def test_mujoco_rows_skip_without_mujoco(monkeypatch):
     monkeypatch.setattr(mujoco_peer, "mujoco", None)
-    rows = physics.mujoco_rows(True, {}, 1, 0.01)
+    rows = physics.peer_rows(True, {})
     assert len(rows) == 1 and "mujoco not installed" in rows[0]["note"]
