@@ -127,6 +127,16 @@ class Simulator:
 
     def set_stiffness(self, k_regular=None, k_face=None, k_diagonal=None) -> None:
         """Set spring constants in N/m by type; each a scalar or (B,); None keeps the current."""
+        if k_regular is not None and k_face is not None and k_diagonal is not None:
+            # All three at once (every env step in stiffness mode): one check for all of them.
+            try:
+                stacked = np.array((k_regular, k_face, k_diagonal), dtype=np.float64)
+            except ValueError:  # ragged shapes: the per-type path below names the culprit
+                stacked = None
+            if (stacked is not None and stacked.shape in ((3,), (3, self.num_envs))
+                    and np.isfinite(stacked).all() and (stacked >= 0.0).all()):
+                self._k[:] = stacked.reshape(3, -1)
+                return
         for row, (name, value) in enumerate(
             [("k_regular", k_regular), ("k_face", k_face), ("k_diagonal", k_diagonal)]
         ):
