@@ -46,29 +46,13 @@ def _row(r, num_bodies, b0):
 
 
 @njit(**_JIT)
-def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
-            contact, record, spr, floor_jac, store_jacobian):
-    """Total force f on bodies b0..b1 at state (x, v); optionally the implicit Jacobian terms.
-
-    x, v, ext, f, floor_jac: flat (N, 3, B); k: flat (3, B); spr: flat (4, S, B);
-    scratch: flat (NUM_SCRATCH, B); contact: flat (NUM_CONTACT, B); nb: B.
-    """
-    n = x.shape[0] // (3 * nb)
+def _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, rows_from, rows_to):
+    """f = ext - drag v - m g (y) for particles rows_from..rows_to of bodies b0..b1."""
     m = uint64(b1 - b0)
     o = uint64(b0)
     g = prm[GRAVITY]
     drag = prm[DRAG]
-    kd = prm[DAMPING]
-    beta = prm[STIFFNESS_DAMPING]
-    kf = prm[FLOOR_K]
-    cf = prm[FLOOR_C]
-    mu = prm[FRICTION]
-    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
-    num_springs = springs.shape[0]
-    stretch = _row(S_STRETCH, nb, b0)
-
-    # Gravity, viscous drag and external forces.
-    for i in range(n):
+    for i in range(rows_from, rows_to):
         rx = _row(3 * i, nb, b0)
         ry = _row(3 * i + 1, nb, b0)
         rz = _row(3 * i + 2, nb, b0)
@@ -76,6 +60,17 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
             f[rx + b] = ext[rx + b] - drag * v[rx + b]
             f[ry + b] = ext[ry + b] - drag * v[ry + b] - mass[o + b] * g
             f[rz + b] = ext[rz + b] - drag * v[rz + b]
+
+
+@njit(**_JIT)
+def _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
+                   store_jacobian):
+    """f += every spring's force on bodies b0..b1; scratch's S_STRETCH row += the max stretch."""
+    m = uint64(b1 - b0)
+    kd = prm[DAMPING]
+    beta = prm[STIFFNESS_DAMPING]
+    num_springs = springs.shape[0]
+    stretch = _row(S_STRETCH, nb, b0)
 
     # Witkin's damped springs: f_i = -(k (l - L) + (kd + beta k) (v_i - v_j).u) u, f_j = -f_i,
     # beta k being Rayleigh's stiffness-proportional damping.
@@ -125,6 +120,28 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
                 # positive definite in compression (Choi & Ko 2002).
                 spr[st + b] = max(k[kt + b] * (1.0 - length0 / length), 0.0)
 
+
+@njit(**_JIT)
+def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
+            contact, record, spr, floor_jac, store_jacobian):
+    """Total force f on bodies b0..b1 at state (x, v); optionally the implicit Jacobian terms.
+
+    x, v, ext, f, floor_jac: flat (N, 3, B); k: flat (3, B); spr: flat (4, S, B);
+    scratch: flat (NUM_SCRATCH, B); contact: flat (NUM_CONTACT, B); nb: B.
+    """
+    n = x.shape[0] // (3 * nb)
+    m = uint64(b1 - b0)
+    kf = prm[FLOOR_K]
+    cf = prm[FLOOR_C]
+    mu = prm[FRICTION]
+    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
+
+    # Gravity, viscous drag and external forces.
+    _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, n)
+
+    _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
+                   store_jacobian)
+
     # Floor y = 0: normal N = max(0, kf * depth - cf * v_y) while y < 0; regularized Coulomb
     # friction -mu N v_t / sqrt(|v_t|^2 + eps^2) on the tangential velocity v_t = (v_x, v_z).
     cfx = _row(C_FX, nb, b0)
@@ -156,6 +173,106 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
                 floor_jac[rx + b] = kf * pushing
                 floor_jac[ry + b] = cf * pushing
                 floor_jac[rz + b] = slip
+
+
+@njit(**_JIT)
+def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
+                      scratch, contact, spr, normal_row, explicit_euler):
+    """One semi-implicit (or explicit) Euler substep of bodies b0..b1, in two passes.
+
+    The same arithmetic as _forces followed by the update and the health sums, fused: the
+    spring pass, then one pass per particle that adds the floor force, updates v and x,
+    accumulates the health sums and leaves f = ext - drag v - m g for the next substep (f
+    must hold that on entry). Friction is skipped for a particle that touches the floor in
+    none of these bodies: it is exactly zero there.
+    """
+    n = x.shape[0] // (3 * nb)
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    g = prm[GRAVITY]
+    drag = prm[DRAG]
+    kf = prm[FLOOR_K]
+    cf = prm[FLOOR_C]
+    mu = prm[FRICTION]
+    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
+    h = _row(S_STEP, nb, b0)
+    inv_mass = _row(S_INV_MASS, nb, b0)
+    health = _row(S_HEALTH, nb, b0)
+    fastest = _row(S_FASTEST, nb, b0)
+    cfx = _row(C_FX, nb, b0)
+    cfy = _row(C_FY, nb, b0)
+    cfz = _row(C_FZ, nb, b0)
+    cn = _row(C_NORMAL, nb, b0)
+    _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
+                   False)
+    for b in range(m):
+        scratch[health + b] = 0.0
+        scratch[fastest + b] = 0.0
+    for i in range(n):
+        rx = _row(3 * i, nb, b0)
+        ry = rx + uint64(nb)
+        rz = ry + uint64(nb)
+        # Floor y = 0, as in _forces: the normal force first, then friction where it pushes.
+        touching = 0.0
+        for b in range(m):
+            y = x[ry + b]
+            inside = 1.0 if y < 0.0 else 0.0
+            normal = inside * (-kf * y - cf * v[ry + b])
+            pushing = 1.0 if normal > 0.0 else 0.0
+            normal = normal * pushing
+            normal_row[b] = normal
+            touching += pushing
+        if touching > 0.0:
+            for b in range(m):
+                normal = normal_row[b]
+                vx = v[rx + b]
+                vz = v[rz + b]
+                slip = mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
+                f[rx + b] -= slip * vx
+                f[ry + b] += normal
+                f[rz + b] -= slip * vz
+                contact[cfx + b] -= slip * vx
+                contact[cfy + b] += normal
+                contact[cfz + b] -= slip * vz
+                contact[cn + b] += normal
+        for b in range(m):
+            step = scratch[h + b]
+            scale = step * scratch[inv_mass + b]
+            weight = mass[o + b] * g
+            px = x[rx + b]
+            py = x[ry + b]
+            pz = x[rz + b]
+            qx = v[rx + b]
+            qy = v[ry + b]
+            qz = v[rz + b]
+            if explicit_euler:
+                px += step * qx
+                py += step * qy
+                pz += step * qz
+                qx += scale * f[rx + b]
+                qy += scale * f[ry + b]
+                qz += scale * f[rz + b]
+            else:
+                qx += scale * f[rx + b]
+                qy += scale * f[ry + b]
+                qz += scale * f[rz + b]
+                px += step * qx
+                py += step * qy
+                pz += step * qz
+            x[rx + b] = px
+            x[ry + b] = py
+            x[rz + b] = pz
+            v[rx + b] = qx
+            v[ry + b] = qy
+            v[rz + b] = qz
+            # The health sums in _health's order: component by component, x + v.
+            total = scratch[health + b] + (px + qx)
+            total += py + qy
+            scratch[health + b] = total + (pz + qz)
+            scratch[fastest + b] = max(scratch[fastest + b], abs(qx), abs(qy), abs(qz))
+            f[rx + b] = ext[rx + b] - drag * qx
+            f[ry + b] = ext[ry + b] - drag * qy - weight
+            f[rz + b] = ext[rz + b] - drag * qz
 
 
 @njit(**_JIT)
@@ -372,27 +489,20 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
             xback[base + b] = x[base + b]
             vback[base + b] = v[base + b]
 
+    explicit = integrator == SEMI_IMPLICIT or integrator == EULER
+    # The explicit substep keeps f at the base force of the coming substep (see there).
+    normal_row = work[W_X0][o:o + m]
+    if explicit:
+        _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, rows // 3)
+
     for _ in range(substeps):
         for b in range(m):
             scratch[stretch + b] = 0.0
             contact[normal + b] = 0.0
 
-        if integrator == SEMI_IMPLICIT:
-            _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                    scratch, contact, True, spr, floor_jac, False)
-            for r in range(rows):
-                base = _row(r, nb, b0)
-                for b in range(m):
-                    v[base + b] += scratch[h + b] * scratch[inv_mass + b] * f[base + b]
-                    x[base + b] += scratch[h + b] * v[base + b]
-        elif integrator == EULER:
-            _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                    scratch, contact, True, spr, floor_jac, False)
-            for r in range(rows):
-                base = _row(r, nb, b0)
-                for b in range(m):
-                    x[base + b] += scratch[h + b] * v[base + b]
-                    v[base + b] += scratch[h + b] * scratch[inv_mass + b] * f[base + b]
+        if explicit:
+            _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb,
+                              b0, b1, scratch, contact, spr, normal_row, integrator == EULER)
         elif integrator == RK4:
             for r in range(rows):
                 base = _row(r, nb, b0)
@@ -424,16 +534,19 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                               work, spr, scratch, contact)
 
         # Health: a non-finite state (the sum propagates NaN and inf), an extreme stretch, or
-        # a particle outrunning the time step (max |v_c| past MAX_SPEED).
+        # a particle outrunning the time step (max |v_c| past MAX_SPEED). The explicit
+        # substep has accumulated the sums already.
         for b in range(m):
             contact[peak + b] = max(contact[peak + b], contact[normal + b])
-            scratch[health + b] = 0.0
-            scratch[fastest + b] = 0.0
-        for r in range(rows):
-            base = _row(r, nb, b0)
+        if not explicit:
             for b in range(m):
-                scratch[health + b] += x[base + b] + v[base + b]
-                scratch[fastest + b] = max(scratch[fastest + b], abs(v[base + b]))
+                scratch[health + b] = 0.0
+                scratch[fastest + b] = 0.0
+            for r in range(rows):
+                base = _row(r, nb, b0)
+                for b in range(m):
+                    scratch[health + b] += x[base + b] + v[base + b]
+                    scratch[fastest + b] = max(scratch[fastest + b], abs(v[base + b]))
         for b in range(m):
             if scratch[h + b] > 0.0 and not (np.isfinite(scratch[health + b])
                                              and scratch[stretch + b] <= max_stretch
@@ -444,6 +557,8 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                     base = _row(r, nb, b0)
                     x[base + b] = xback[base + b]
                     v[base + b] = vback[base + b]
+                if explicit:  # its coming base force, from the restored state
+                    _base_forces(x, v, ext, f, mass, prm, nb, o + b, o + b + 1, 0, rows // 3)
     for b in range(m):
         if not unstable[o + b]:
             time[o + b] += substeps * dt
@@ -467,3 +582,67 @@ def advance_serial(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, inte
         advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integrator,
                       substeps, chunks[c], chunks[c + 1], work, spr, scratch, contact, unstable,
                       time)
+
+
+@njit(**_JIT)
+def relative_state(x, v, nb, count, out, limit):
+    """Each body's state in its centroid frame, written row by row into `out` (B, >= 6 + 6N).
+
+    Row b: centroid (3), centroid velocity (3), positions relative to the centroid (3N,
+    particle-major) and velocities relative to the centroid velocity (3N), every entry
+    clipped to [-limit, limit] and stored in out's dtype. x, v: flat (N, 3, nb) storage of
+    `count` <= nb bodies. The centroid is summed particle by particle and scaled by 1/N, as
+    numpy's reduction does.
+
+    A transpose: the entries are computed along B into a (6 + 6N, B) block (long loops with
+    contiguous reads, vectorized), then copied out row by row; the block's rows are padded
+    off multiples of 4 KiB, which would map all of them onto one L1 cache set (2.5x slower).
+    """
+    n = x.shape[0] // (3 * nb)
+    width = 6 + 6 * n
+    block = np.empty((width, count + 16), dtype=out.dtype)
+    scale = 1.0 / n
+    centre = np.empty((6, count + 16))
+    for c in range(3):
+        for b in range(count):
+            centre[c, b] = x[c * nb + b]
+            centre[3 + c, b] = v[c * nb + b]
+        for i in range(1, n):
+            row = (3 * i + c) * nb
+            for b in range(count):
+                centre[c, b] += x[row + b]
+                centre[3 + c, b] += v[row + b]
+        for b in range(count):
+            centre[c, b] *= scale
+            centre[3 + c, b] *= scale
+    for c in range(6):
+        for b in range(count):
+            block[c, b] = min(max(centre[c, b], -limit), limit)
+    for i in range(n):
+        for c in range(3):
+            row = (3 * i + c) * nb
+            col = 6 + 3 * i + c
+            for b in range(count):
+                block[col, b] = min(max(x[row + b] - centre[c, b], -limit), limit)
+                block[col + 3 * n, b] = min(max(v[row + b] - centre[3 + c, b], -limit), limit)
+    for b in range(count):
+        for col in range(width):
+            out[b, col] = block[col, b]
+
+
+@njit(**_JIT)
+def centroid(a, nb, out):
+    """out (3, B) = the mean over particles of a flat (N, 3, nb) storage of B <= nb bodies,
+    summed particle by particle and scaled by 1/N (numpy's reduction order)."""
+    n = a.shape[0] // (3 * nb)
+    count = out.shape[1]
+    scale = 1.0 / n
+    for c in range(3):
+        for b in range(count):
+            out[c, b] = a[c * nb + b]
+        for i in range(1, n):
+            row = (3 * i + c) * nb
+            for b in range(count):
+                out[c, b] += a[row + b]
+        for b in range(count):
+            out[c, b] *= scale

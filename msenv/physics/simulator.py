@@ -10,10 +10,17 @@ from msenv.physics.params import INTEGRATORS, PhysicsParams, check_integer, chec
 
 __all__ = ["Simulator"]
 
-# Bodies per compiled chunk: enough for the vector units, few enough to stay in cache.
-_CHUNK_FLOATS = 1 << 14
+# Bodies per compiled chunk: long inner loops amortize each spring loop's setup (its runtime
+# alias checks cost about as much as 16 bodies), yet a chunk's rows stay in the core's L2 over
+# all substeps. 256 cubes of 8 particles measured best at B = 1024 and 4096 on two threads.
+_CHUNK_FLOATS = 6144
 # Below this many bodies one thread is faster than waking the pool.
-_PARALLEL_MIN_BODIES = 128
+_PARALLEL_MIN_BODIES = 256
+
+
+def _padded(num_bodies: int) -> int:
+    """Row length of the storage for `num_bodies` bodies: past 64, a multiple of 8 plus 8."""
+    return num_bodies if num_bodies < 64 else -(-num_bodies // 8) * 8 + 8
 
 
 class Simulator:
@@ -45,31 +52,51 @@ class Simulator:
         self._types = np.ascontiguousarray(body.spring_types, dtype=np.int64)
         self._rest = np.ascontiguousarray(body.rest_lengths)
         self._inv_rest = 1.0 / self._rest
-        self._x = np.zeros((n, 3, b))
-        self._v = np.zeros((n, 3, b))
-        self._ext = np.zeros((n, 3, b))
+        # Storage is (R, P) for P >= B bodies: rows padded so that successive rows do not lie
+        # a multiple of 4 KiB apart (that maps the spring loop's two dozen row streams onto
+        # the same L1 cache sets: 10-20 % slower at B = 1024 and 4096). The kernels take the
+        # storage flat with P as the row stride; the (.., B) views below are the bodies.
+        p = self._stride = _padded(b)
+        self._store_x = np.zeros((n, 3, p))
+        self._store_v = np.zeros((n, 3, p))
+        self._store_ext = np.zeros((n, 3, p))
+        self._store_mass = np.ones(p)
+        self._store_k = np.zeros((3, p))
+        self._store_contact = np.zeros((kernels.NUM_CONTACT, p))
+        self._store_unstable = np.zeros(p, dtype=np.bool_)
+        self._store_time = np.zeros(p)
+        self._x = self._store_x[:, :, :b]
+        self._v = self._store_v[:, :, :b]
+        self._ext = self._store_ext[:, :, :b]
+        self._mass = self._store_mass[:b]
+        self._k = self._store_k[:, :b]
+        self._contact = self._store_contact[:, :b]
+        self._unstable = self._store_unstable[:b]
+        self._time = self._store_time[:b]
+        self.stiffness_version = 0
+        """counts the calls that set spring constants: a cache of anything derived from them
+        is current while this is unchanged"""
         self._ext_is_zero = True
-        self._mass = np.empty(b)
-        self._k = np.empty((3, b))
-        self._work = np.zeros((kernels.NUM_WORK, n * 3 * b))
-        self._spr = np.zeros(4 * s * b)
-        self._scratch = np.zeros(kernels.NUM_SCRATCH * b)
-        self._contact = np.zeros((kernels.NUM_CONTACT, b))
+        self._work = np.zeros((kernels.NUM_WORK, n * 3 * p))
+        self._spr = np.zeros(4 * s * p)
+        self._scratch = np.zeros(kernels.NUM_SCRATCH * p)
         self._last_substeps = 1
-        self._unstable = np.zeros(b, dtype=np.bool_)
-        self._time = np.zeros(b)
-        chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)))
+        chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
+        parallel = b >= _PARALLEL_MIN_BODIES
+        if parallel:  # numba's prange keeps 2 or 3 chunks on one thread: at least 4 (measured)
+            chunk = min(chunk, max(8, -(-b // (4 * 8)) * 8))
         self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
-        self._advance = (kernels.advance_parallel if b >= _PARALLEL_MIN_BODIES
-                         else kernels.advance_serial)
+        self._advance = kernels.advance_parallel if parallel else kernels.advance_serial
         self._prm = np.zeros(kernels.NUM_PRM)
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
         self._entry = None
-        self._state_args = (self._x.reshape(-1), self._v.reshape(-1), self._ext.reshape(-1),
-                            self._mass, self._k.reshape(-1), self._springs, self._types,
-                            self._rest, self._inv_rest, self._prm)
+        self._flat_x, self._flat_v = self._store_x.reshape(-1), self._store_v.reshape(-1)
+        self._state_args = (self._flat_x, self._flat_v, self._store_ext.reshape(-1),
+                            self._store_mass, self._store_k.reshape(-1), self._springs,
+                            self._types, self._rest, self._inv_rest, self._prm)
         self._buffer_args = (self._chunks, self._work, self._spr, self._scratch,
-                             self._contact.reshape(-1), self._unstable, self._time)
+                             self._store_contact.reshape(-1), self._store_unstable,
+                             self._store_time)
         self._set_params(params)
         self.set_mass(params.mass)
         self.set_stiffness(*params.stiffness)
@@ -136,12 +163,14 @@ class Simulator:
             if (stacked is not None and stacked.shape in ((3,), (3, self.num_envs))
                     and np.isfinite(stacked).all() and (stacked >= 0.0).all()):
                 self._k[:] = stacked.reshape(3, -1)
+                self.stiffness_version += 1
                 return
         for row, (name, value) in enumerate(
             [("k_regular", k_regular), ("k_face", k_face), ("k_diagonal", k_diagonal)]
         ):
             if value is not None:
                 self._k[row] = self._per_body(name, value, 0.0, True)
+        self.stiffness_version += 1
 
     def set_mass(self, mass) -> None:
         """Set the mass of every particle in kg: a scalar, or (B,) for one value per body."""
@@ -221,8 +250,9 @@ class Simulator:
     def step(self, substeps: int = 1, forces=None) -> None:
         """Advance every body by `substeps` time steps of `params.dt`, in one compiled call.
 
-        forces: external forces in N, (B, N, 3) or (N, 3) for all bodies, held constant over
-        the substeps; None for none.
+        forces: external forces in N, held constant over the substeps: (B, N, 3), (N, 3) for
+        every body alike, or (B, 1, 3) for one force per body applied to each of its particles
+        (any shape that broadcasts to (B, N, 3)); None for none.
         """
         if substeps.__class__ is not int or substeps < 1:  # the common case costs one check
             substeps = check_integer("substeps", substeps)
@@ -231,10 +261,24 @@ class Simulator:
                 self._ext.fill(0.0)
                 self._ext_is_zero = True
         else:
-            self._ext[...] = self._state_array("forces", forces).transpose(1, 2, 0)
+            self._ext[...] = self._force_array(forces)
             self._ext_is_zero = False
         self._call_kernel(substeps)
         self._last_substeps = substeps
+
+    def _force_array(self, forces) -> np.ndarray:
+        """`forces` checked and arranged as (N or 1, 3, B or 1), broadcastable to the storage."""
+        array = np.asarray(forces, dtype=np.float64)
+        shape = (self.num_envs, self.body.num_particles, 3)
+        if array.ndim == 2:
+            array = array[None]
+        if (array.ndim != 3 or array.shape[2] != 3 or array.shape[0] not in (1, shape[0])
+                or array.shape[1] not in (1, shape[1])):
+            raise ValueError(f"forces must have shape {shape}, ({shape[1]}, 3) or "
+                             f"({shape[0]}, 1, 3), got {np.shape(forces)}")
+        if not np.isfinite(array).all():
+            raise ValueError("forces must be finite (no NaN or inf)")
+        return array.transpose(1, 2, 0)
 
     def _call_kernel(self, substeps: int) -> None:
         # The arrays and their types never change, so after the first call the compiled entry
@@ -250,14 +294,40 @@ class Simulator:
             self._entry(*args)
 
     # -------------------------------------------------------------------------- named queries
+    def relative_state(self, out: np.ndarray | None = None, limit: float = np.inf) -> np.ndarray:
+        """(B, 6 + 6N) each body's state in its centroid frame, in one compiled pass.
+
+        Row b: centroid (3, m), centroid velocity (3, m/s), then every particle's position
+        relative to the centroid (3N, particle by particle) and velocity relative to the
+        centroid velocity (3N). Entries are clipped to [-limit, limit]. out: a (B, >= 6 + 6N)
+        float array to write into (its first 6 + 6N columns; float32 is rounded once, from
+        float64), or None for a new float64 array.
+        """
+        width = 6 + 6 * self.body.num_particles
+        if out is None:
+            out = np.empty((self.num_envs, width))
+        elif out.ndim != 2 or out.shape[0] != self.num_envs or out.shape[1] < width:
+            raise ValueError(f"out must have shape ({self.num_envs}, >= {width}), got {out.shape}")
+        kernels.relative_state(self._flat_x, self._flat_v, self._stride, self.num_envs, out,
+                               float(limit))
+        return out
+
     def centroid(self, particles=None) -> np.ndarray:
         """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
-        x = self._x if particles is None else self._x[particles]
+        if particles is None:  # every env step asks for this: one compiled pass
+            out = np.empty((3, self.num_envs))
+            kernels.centroid(self._flat_x, self._stride, out)
+            return out.T
+        x = self._x[particles]
         return np.add.reduce(x, axis=0).T * (1.0 / x.shape[0])  # mean, without its overhead
 
     def centroid_velocity(self, particles=None) -> np.ndarray:
         """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
-        v = self._v if particles is None else self._v[particles]
+        if particles is None:
+            out = np.empty((3, self.num_envs))
+            kernels.centroid(self._flat_v, self._stride, out)
+            return out.T
+        v = self._v[particles]
         return np.add.reduce(v, axis=0).T * (1.0 / v.shape[0])
 
     def max_speed(self) -> np.ndarray:
