@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -23,6 +24,20 @@ OBSERVATION_LIMIT = 1.0e3
 """bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
 UNSTABLE_PENALTY = 10.0
 ESCAPE_PENALTY = 10.0
+
+
+@njit(cache=True, error_model="numpy")
+def _observation_tail(stiffness, extras, low, high, out, column):
+    """out[b, column:] = stiffness[b] (B, 3) then the task's extras[b] (B, E), each clipped to
+    the observation bounds low, high (3 + E,).
+
+    One compiled pass instead of a few numpy calls: most of a one-body step is call overhead.
+    """
+    for b in range(stiffness.shape[0]):
+        for t in range(3):
+            out[b, column + t] = min(max(stiffness[b, t], low[t]), high[t])
+        for e in range(extras.shape[1]):
+            out[b, column + 3 + e] = min(max(extras[b, e], low[3 + e]), high[3 + e])
 
 
 def make_body(body: str, resolution: int, size: float) -> Body:
@@ -52,7 +67,7 @@ class MassSpringVectorEnv(VectorEnv):
     def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube",
                  resolution: int = 1, size: float = 1.0, mass: float = 1.0,
                  k_regular: float = 2000.0, k_face: float = 2000.0, k_diagonal: float = 2000.0,
-                 damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1, dt: float = 1e-3, substeps: int = 20,
+                 damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1, dt: float = 2e-3, substeps: int = 10,
                  integrator: str = "semi-implicit", action_mode: str | None = None,
                  force_mode: str | None = None, max_force: float | None = None,
                  stiffness_range=None, mass_range=None, stiffness_scale_range=None,
@@ -123,9 +138,14 @@ class MassSpringVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._obs_low, self._obs_high = low, high
+        self._stiffness_column = core - 3
+        self._tail_low = low[core - 3:].astype(np.float64)
+        self._tail_high = high[core - 3:].astype(np.float64)
+        self._stiffness_seen = -1
+        self._stiffness_observed = None
 
         self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
-        self._forces = np.zeros((self.num_envs, n, 3))
+        self._forces = np.zeros((self.num_envs, 1, 3))
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._success = np.zeros(self.num_envs, dtype=bool)
@@ -187,15 +207,14 @@ class MassSpringVectorEnv(VectorEnv):
 
         terms, terminated, success = self.task.outcome(self.sim, actions)
         unstable = self.sim.unstable
-        centroid = self.sim.centroid()
-        limit = self.arena_size
-        escaped = ((centroid[:, 0] > limit) | (centroid[:, 0] < -limit) | (centroid[:, 1] > limit)
-                   | (centroid[:, 2] > limit) | (centroid[:, 2] < -limit))
-        terms["unstable"] = -UNSTABLE_PENALTY * unstable
+        # The arena: the centroid within arena_size of the origin along every axis.
+        escaped = (np.abs(self.sim.centroid().T) > self.arena_size).any(axis=0)
+        failed = unstable | escaped
+        terms["unstable"] = unstable * -UNSTABLE_PENALTY
         # Leaving the arena ends the episode as a failure, never as a way out of step costs.
-        terms["escaped"] = -ESCAPE_PENALTY * (escaped & ~unstable)
-        terminated = terminated | unstable | escaped
-        success = success & ~unstable & ~escaped
+        terms["escaped"] = (escaped > unstable) * -ESCAPE_PENALTY  # escaped and not unstable
+        terminated = terminated | failed
+        success = success > failed  # success and not failed
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:
@@ -219,8 +238,7 @@ class MassSpringVectorEnv(VectorEnv):
         infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
         infos["is_success"] = success & done
         infos["_is_success"] = done
-        # The centroid of the escape check is still current unless envs were just reset.
-        obs = self._observation(None if any_resetting else centroid)
+        obs = self._observation()
         return obs, rewards, terminated, truncated, infos
 
     def _apply(self, actions: np.ndarray) -> None:
@@ -228,9 +246,9 @@ class MassSpringVectorEnv(VectorEnv):
         if self.action_mode == "stiffness":
             self.sim.set_stiffness(*self.stiffness_from_action(actions).T)
         elif self.force_mode == "body":
-            self._forces[:] = (self.max_force * actions)[:, None, :]
+            self._forces = (self.max_force * actions)[:, None, :]  # (B, 1, 3): every particle
         else:
-            self._forces[:] = self.max_force * actions.reshape(self._forces.shape)
+            self._forces = (self.max_force * actions).reshape(self.num_envs, -1, 3)
 
     def stiffness_from_action(self, actions: np.ndarray) -> np.ndarray:
         """(B, 3) spring constants in N/m: [-1, 1] mapped log-linearly onto stiffness_range."""
@@ -242,23 +260,19 @@ class MassSpringVectorEnv(VectorEnv):
         low, high = self._log_stiffness_range
         return 2.0 * (np.log(stiffness) - low) / (high - low) - 1.0
 
-    def _observation(self, centroid: np.ndarray | None = None) -> np.ndarray:
-        """The (B, D) float32 observations; `centroid`: sim.centroid() if already computed."""
+    def _observation(self) -> np.ndarray:
+        """The (B, D) float32 observations."""
         sim = self.sim
-        n3 = 3 * self.body.num_particles
-        obs = np.empty((self.num_envs, self._obs_low.size))
-        obs[:, 0:3] = sim.centroid() if centroid is None else centroid
-        centroid = obs[:, 0:3]
-        velocity = obs[:, 3:6]
-        velocity[:] = sim.centroid_velocity()
-        np.subtract(sim.x, centroid[:, None, :], out=obs[:, 6:6 + n3].reshape(-1, n3 // 3, 3))
-        np.subtract(sim.v, velocity[:, None, :],
-                    out=obs[:, 6 + n3:6 + 2 * n3].reshape(-1, n3 // 3, 3))
-        obs[:, 6 + 2 * n3:9 + 2 * n3] = self.action_from_stiffness(sim.stiffness)
-        obs[:, 9 + 2 * n3:] = self.task.extras(sim)
+        obs = np.empty((self.num_envs, self._obs_low.size), dtype=np.float32)
         # Velocities are bounded by the instability check (max_substep_travel), relative
-        # positions by max_stretch and the arena; the clip is a guard, not a normal path.
-        return np.minimum(np.maximum(obs, self._obs_low), self._obs_high).astype(np.float32)
+        # positions by max_stretch and the arena; the clips are guards, not a normal path.
+        sim.relative_state(obs, OBSERVATION_LIMIT)
+        if self._stiffness_seen != sim.stiffness_version:  # mapped again only when changed
+            self._stiffness_seen = sim.stiffness_version
+            self._stiffness_observed = self.action_from_stiffness(sim.stiffness)
+        _observation_tail(self._stiffness_observed, self.task.extras(sim), self._tail_low,
+                          self._tail_high, obs, self._stiffness_column)
+        return obs
 
     # ------------------------------------------------------------------------------ rendering
     def render(self):

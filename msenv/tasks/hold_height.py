@@ -83,6 +83,7 @@ class HoldHeight(Task):
         self.targets = np.zeros(num_envs)
         self.hold_steps = max(1, round(self.hold_time / control_dt))
         self.steps_within = np.zeros(num_envs, dtype=np.int64)
+        self._never = np.zeros(num_envs, dtype=bool)  # no early end of its own
 
     def initial_state(self, index, rng):
         self.targets[index] = rng.uniform(*self.range)
@@ -91,18 +92,22 @@ class HoldHeight(Task):
         return positions, np.zeros_like(positions)
 
     def extras(self, sim):
-        return np.stack([self.targets, self.targets - sim.centroid()[:, 1]], axis=1)
+        extras = np.empty((self.num_envs, 2))
+        extras[:, 0] = self.targets
+        np.subtract(self.targets, sim.centroid()[:, 1], out=extras[:, 1])
+        return extras
 
     def extra_bounds(self):
         return np.array([0.0, -1000.0]), np.array([100.0, 1000.0])
 
     def outcome(self, sim, action):
         error = np.abs(sim.centroid()[:, 1] - self.targets)
-        self.steps_within = np.where(error < self.tolerance, self.steps_within + 1, 0)
+        # Steps in a row within tolerance: +1 where within, back to 0 where not.
+        self.steps_within = (self.steps_within + 1) * (error < self.tolerance)
         dt = self.control_dt
         terms = {
-            "height": -error * dt,
-            "ctrl": -self.ctrl_weight * np.add.reduce(action * action, axis=1)
-                    * (dt / action.shape[1]),
+            "height": error * -dt,
+            "ctrl": np.einsum("ij,ij->i", action, action)
+                    * (-self.ctrl_weight * dt / action.shape[1]),
         }
-        return terms, np.zeros(self.num_envs, dtype=bool), self.steps_within >= self.hold_steps
+        return terms, self._never, self.steps_within >= self.hold_steps

@@ -27,7 +27,8 @@ def test_scripted_schedule_lands_every_drop_and_beats_random_stiffness():
 def test_changing_stiffness_clearly_beats_the_best_constant_stiffness():
     # The task leaves room for control: the best of 125 constant settings, chosen on the
     # very drops it is scored on, lands clearly worse than the schedule (whose constants were
-    # chosen on other drops). Measured: 1.96 vs 0.52 (vs 0.92 for the best of 729).
+    # chosen on other drops). Measured: 1.95 vs 0.54 (at dt = 1 ms: 1.96 vs 0.52, and 0.92 for
+    # the best of 729).
     action, best = best_constant_stiffness(HELD_OUT, levels=5)
     schedule, _ = episode_returns(LandingSchedule(), HELD_OUT)
     assert schedule.mean() > best + 1.0
