@@ -45,7 +45,7 @@ def _row(r, num_bodies, b0):
     return uint64(r) * uint64(num_bodies) + uint64(b0)
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)  # inlined: a call per substep costs 20 % at B = 1
 def _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, rows_from, rows_to):
     """f = ext - drag v - m g (y) for particles rows_from..rows_to of bodies b0..b1."""
     m = uint64(b1 - b0)
@@ -62,7 +62,7 @@ def _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, rows_from, rows_to):
             f[rz + b] = ext[rz + b] - drag * v[rz + b]
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
                    store_jacobian):
     """f += every spring's force on bodies b0..b1; scratch's S_STRETCH row += the max stretch."""
@@ -489,8 +489,8 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
             xback[base + b] = x[base + b]
             vback[base + b] = v[base + b]
 
-    explicit = integrator == SEMI_IMPLICIT or integrator == EULER
     # The explicit substep keeps f at the base force of the coming substep (see there).
+    explicit = integrator == SEMI_IMPLICIT or integrator == EULER
     normal_row = work[W_X0][o:o + m]
     if explicit:
         _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, rows // 3)

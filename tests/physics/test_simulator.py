@@ -60,6 +60,50 @@ def test_external_force_accelerates_the_centroid():
     np.testing.assert_allclose(sim.time, [1.0, 1.0])
 
 
+def test_per_body_forces_broadcast_over_particles():
+    rng = np.random.default_rng(5)
+    per_body = rng.normal(0.0, 3.0, (3, 1, 3))
+    spread, full = (Simulator(Body.cube().translated((0.0, 0.5, 0.0)), num_envs=3)
+                    for _ in range(2))
+    for _ in range(20):
+        spread.step(10, forces=per_body)
+        full.step(10, forces=np.broadcast_to(per_body, (3, 8, 3)))
+    np.testing.assert_array_equal(spread.x, full.x)
+    np.testing.assert_array_equal(spread.v, full.v)
+
+
+@pytest.mark.parametrize("num_envs", [1, 70, 300])  # unpadded and padded storage
+def test_relative_state_is_the_state_in_the_centroid_frame(num_envs):
+    rng = np.random.default_rng(num_envs)
+    sim = Simulator(Body.cube(resolution=2), num_envs=num_envs)
+    sim.x = sim.x + rng.normal(0.0, 0.3, sim.x.shape)
+    sim.v = rng.normal(0.0, 2.0, sim.v.shape)
+    centroid, velocity = sim.x.mean(axis=1), sim.v.mean(axis=1)
+    expected = np.concatenate([
+        centroid, velocity, (sim.x - centroid[:, None]).reshape(num_envs, -1),
+        (sim.v - velocity[:, None]).reshape(num_envs, -1)], axis=1)
+    np.testing.assert_allclose(sim.relative_state(), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim.centroid(), centroid, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim.centroid_velocity(), velocity, rtol=0, atol=1e-12)
+    # Into a wider float32 array, clipped: the rest of each row is left alone.
+    out = np.full((num_envs, expected.shape[1] + 2), 7.0, dtype=np.float32)
+    sim.relative_state(out, limit=1.0)
+    np.testing.assert_array_equal(out[:, :-2], np.clip(expected, -1.0, 1.0).astype(np.float32))
+    np.testing.assert_array_equal(out[:, -2:], 7.0)
+
+
+def test_stiffness_version_counts_changes():
+    sim = Simulator(Body.cube(), num_envs=2)
+    before = sim.stiffness_version
+    sim.set_stiffness(100.0, 200.0, 300.0)
+    sim.set_stiffness(k_face=[1.0, 2.0])
+    sim.update_params(k_diagonal=50.0)
+    assert sim.stiffness_version == before + 3
+    sim.step(1)
+    sim.set_mass(2.0)
+    assert sim.stiffness_version == before + 3
+
+
 def test_state_views_write_through():
     sim = Simulator(Body.cube(), num_envs=3)
     sim.x[1, :, 1] += 2.0
@@ -97,6 +141,10 @@ def test_update_params_changes_the_simulation():
     "call, match",
     [
         (lambda sim: sim.step(forces=np.zeros((3, 8, 2))), "forces must have shape"),
+        (lambda sim: sim.step(forces=np.zeros((2, 3))), "forces must have shape"),
+        (lambda sim: sim.step(forces=np.zeros((2, 2, 3))), "forces must have shape"),
+        (lambda sim: sim.step(forces=np.full((2, 1, 3), np.nan)), "forces must be finite"),
+        (lambda sim: sim.relative_state(np.zeros((2, 53))), "out must have shape"),
         (lambda sim: sim.step(forces=np.full((8, 3), np.nan)), "forces must be finite"),
         (lambda sim: sim.step(forces=np.full((8, 3), np.inf)), "forces must be finite"),
         (lambda sim: sim.step(substeps=0), "substeps"),
