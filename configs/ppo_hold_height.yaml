@@ -3,10 +3,10 @@ env:
   id: msenv/HoldHeight-v0
   num_envs: 32
 algo: PPO
-total_timesteps: 1000000
+total_timesteps: 2000000   # 1M left seed 2 at 40 % success (seeds 0, 1 converged by 600k)
 seed: 0
 normalize: {observation: true, reward: true}
-eval: {episodes: 100, seed: 10000, freq: 200000, periodic_episodes: 32}
+eval: {episodes: 100, seed: 10000, freq: 250000, periodic_episodes: 32}
 policy: {net_arch: [64, 64], activation: tanh}
 hyperparameters:
   n_steps: 128          # x 32 envs = 4096 steps per update

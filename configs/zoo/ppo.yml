@@ -3,7 +3,7 @@
 #       --conf-file configs/zoo/ppo.yml
 msenv/HoldHeight-v0:
   n_envs: 32
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 128
@@ -17,7 +17,7 @@ msenv/HoldHeight-v0:
   policy_kwargs: "dict(net_arch=[64, 64])"
 msenv/SoftLanding-v0:
   n_envs: 32
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 128

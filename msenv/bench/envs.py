@@ -1,6 +1,6 @@
 """Envs section: environment steps per second, single env against native and Gymnasium vectors.
 
-All with msenv/HoldHeight-v0's defaults (dt 1 ms, 20 substeps per control step, force actions on
+All with msenv/HoldHeight-v0's defaults (dt 2 ms, 10 substeps per control step, force actions on
 the body, episodes of 250 steps that end and reset inside the timing). The random actions are
 sampled before the timing; the timing is of `step` (and the single env's `reset` at episode
 ends) only. Rows:
@@ -12,7 +12,7 @@ ends) only. Rows:
 - Gymnasium's SyncVectorEnv over B single envs (one process, a Python loop);
 - Gymnasium's AsyncVectorEnv over B single envs, one process each (forkserver).
 
-A native row also gives the physics ceiling: env steps/s of `Simulator.step(20)` alone at the
+A native row also gives the physics ceiling: env steps/s of `Simulator.step(10)` alone at the
 same B, what the env would reach with no Python around the physics. Figures compared with each
 other (native, its ceiling, Sync and Async at the same B) are measured interleaved, repeat by
 repeat; each is the median of its repeats.
@@ -99,12 +99,13 @@ def native_env(num_envs: int):
     return gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
 
 
-def physics_runner(num_envs: int, substeps: int, steps: int):
-    """(run, work, close): `Simulator.step(substeps, forces)` alone on B cubes on the floor."""
-    from msenv.physics import Body, PhysicsParams, Simulator
+def physics_runner(num_envs: int, params, substeps: int, steps: int):
+    """(run, work, close): `Simulator.step(substeps, forces)` alone on B cubes on the floor,
+    with the env's physics parameters and one upward force per body, as the env passes it."""
+    from msenv.physics import Body, Simulator
 
-    sim = Simulator(Body.cube(), PhysicsParams(), num_envs=num_envs)
-    forces = np.zeros((num_envs, 8, 3))
+    sim = Simulator(Body.cube(), params, num_envs=num_envs)
+    forces = np.zeros((num_envs, 1, 3))
     forces[..., 1] = 1.0
     sim.step(substeps, forces=forces)
 
@@ -146,8 +147,8 @@ def run(quick: bool = False) -> list[dict]:
         with contextlib.ExitStack() as stack:  # every env closed, even if one fails to start
             env = native_env(num_envs)
             runners = {"native": enter(stack, vector_runner(env, steps)),
-                       "physics": enter(stack, physics_runner(num_envs, env.unwrapped.substeps,
-                                                              steps))}
+                       "physics": enter(stack, physics_runner(
+                           num_envs, env.unwrapped.sim.params, env.unwrapped.substeps, steps))}
             if num_envs in sync_sizes:
                 sync = SyncVectorEnv([make_single for _ in range(num_envs)])
                 runners["sync"] = enter(stack, vector_runner(sync, max(6, steps // 8)))

@@ -59,7 +59,7 @@ class SoftLanding(Task):
 
     ## Arguments
     The env's keyword arguments (body, resolution, size, mass, k_regular, k_face, k_diagonal,
-    damping, stiffness_damping, drag, dt, substeps, integrator, action_mode, force_mode,
+    damping, stiffness_damping, drag, dt (2 ms), substeps (10 per env step), integrator, action_mode, force_mode,
     max_force, stiffness_range, mass_range, stiffness_scale_range, arena_size, render_mode,
     ...) and this task's: drop_height_range, max_tilt, max_lateral_speed, impact_weight (2),
     bounce_weight (5), shape_weight (2), settle_bonus (5), collapse_penalty (10),
