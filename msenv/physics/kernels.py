@@ -585,64 +585,93 @@ def advance_serial(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, inte
 
 
 @njit(**_JIT)
-def relative_state(x, v, nb, count, out, limit):
+def _relative_rows(x, v, nb, b0, b1, out, limit):
+    """Rows b0..b1 of relative_state (see there). Indices are unsigned, as in the kernel."""
+    n = x.shape[0] // (3 * nb)
+    width = uint64(6 + 6 * n)
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    scale = 1.0 / n
+    # The block's rows are padded off multiples of 4 KiB, which would map all of them onto
+    # one L1 cache set (the copy out was 2.5x slower).
+    block = np.empty((width, m + uint64(16)), dtype=out.dtype)
+    centre = np.empty((6, m + uint64(16)))
+    for c in range(3):
+        first = _row(c, nb, b0)
+        for b in range(m):
+            centre[c, b] = x[first + b]
+            centre[3 + c, b] = v[first + b]
+        for i in range(1, n):
+            row = _row(3 * i + c, nb, b0)
+            for b in range(m):
+                centre[c, b] += x[row + b]
+                centre[3 + c, b] += v[row + b]
+        for b in range(m):
+            centre[c, b] *= scale
+            centre[3 + c, b] *= scale
+    for c in range(6):
+        for b in range(m):
+            block[c, b] = min(max(centre[c, b], -limit), limit)
+    for i in range(n):
+        for c in range(3):
+            row = _row(3 * i + c, nb, b0)
+            col = uint64(6 + 3 * i + c)
+            col_v = col + uint64(3 * n)
+            for b in range(m):
+                block[col, b] = min(max(x[row + b] - centre[c, b], -limit), limit)
+                block[col_v, b] = min(max(v[row + b] - centre[3 + c, b], -limit), limit)
+    for b in range(m):
+        for col in range(width):
+            out[o + b, col] = block[col, b]
+
+
+@njit(**_JIT)
+def relative_state(x, v, nb, chunks, out, limit):
     """Each body's state in its centroid frame, written row by row into `out` (B, >= 6 + 6N).
 
     Row b: centroid (3), centroid velocity (3), positions relative to the centroid (3N,
     particle-major) and velocities relative to the centroid velocity (3N), every entry
     clipped to [-limit, limit] and stored in out's dtype. x, v: flat (N, 3, nb) storage of
-    `count` <= nb bodies. The centroid is summed particle by particle and scaled by 1/N, as
-    numpy's reduction does.
+    the bodies chunks[0]..chunks[-1]. The centroid is summed particle by particle and scaled
+    by 1/N, as numpy's reduction does.
 
-    A transpose: the entries are computed along B into a (6 + 6N, B) block (long loops with
-    contiguous reads, vectorized), then copied out row by row; the block's rows are padded
-    off multiples of 4 KiB, which would map all of them onto one L1 cache set (2.5x slower).
+    A transpose, chunk by chunk: the entries are computed along B into a (6 + 6N, chunk)
+    block (long loops with contiguous reads, vectorized), then copied out row by row.
     """
-    n = x.shape[0] // (3 * nb)
-    width = 6 + 6 * n
-    block = np.empty((width, count + 16), dtype=out.dtype)
-    scale = 1.0 / n
-    centre = np.empty((6, count + 16))
-    for c in range(3):
-        for b in range(count):
-            centre[c, b] = x[c * nb + b]
-            centre[3 + c, b] = v[c * nb + b]
-        for i in range(1, n):
-            row = (3 * i + c) * nb
-            for b in range(count):
-                centre[c, b] += x[row + b]
-                centre[3 + c, b] += v[row + b]
-        for b in range(count):
-            centre[c, b] *= scale
-            centre[3 + c, b] *= scale
-    for c in range(6):
-        for b in range(count):
-            block[c, b] = min(max(centre[c, b], -limit), limit)
-    for i in range(n):
-        for c in range(3):
-            row = (3 * i + c) * nb
-            col = 6 + 3 * i + c
-            for b in range(count):
-                block[col, b] = min(max(x[row + b] - centre[c, b], -limit), limit)
-                block[col + 3 * n, b] = min(max(v[row + b] - centre[3 + c, b], -limit), limit)
-    for b in range(count):
-        for col in range(width):
-            out[b, col] = block[col, b]
+    for c in range(chunks.shape[0] - 1):
+        _relative_rows(x, v, nb, chunks[c], chunks[c + 1], out, limit)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def relative_state_parallel(x, v, nb, chunks, out, limit):
+    """relative_state with the chunks spread over threads: each thread reads the bodies it
+    has just stepped (advance_parallel splits the same chunks the same way)."""
+    for c in prange(chunks.shape[0] - 1):
+        _relative_rows(x, v, nb, chunks[c], chunks[c + 1], out, limit)
 
 
 @njit(**_JIT)
-def centroid(a, nb, out):
-    """out (3, B) = the mean over particles of a flat (N, 3, nb) storage of B <= nb bodies,
-    summed particle by particle and scaled by 1/N (numpy's reduction order)."""
+def _centroid_rows(a, nb, b0, b1, out):
     n = a.shape[0] // (3 * nb)
-    count = out.shape[1]
+    m = uint64(b1 - b0)
+    o = uint64(b0)
     scale = 1.0 / n
     for c in range(3):
-        for b in range(count):
-            out[c, b] = a[c * nb + b]
+        first = _row(c, nb, b0)
+        for b in range(m):
+            out[c, o + b] = a[first + b]
         for i in range(1, n):
-            row = (3 * i + c) * nb
-            for b in range(count):
-                out[c, b] += a[row + b]
-        for b in range(count):
-            out[c, b] *= scale
+            row = _row(3 * i + c, nb, b0)
+            for b in range(m):
+                out[c, o + b] += a[row + b]
+        for b in range(m):
+            out[c, o + b] *= scale
+
+
+@njit(**_JIT)
+def centroid(a, nb, chunks, out):
+    """out (3, B) = the mean over particles of a flat (N, 3, nb) storage, for the bodies
+    chunks[0]..chunks[-1], summed particle by particle and scaled by 1/N (numpy's order)."""
+    for c in range(chunks.shape[0] - 1):
+        _centroid_rows(a, nb, chunks[c], chunks[c + 1], out)
+

@@ -87,6 +87,8 @@ class Simulator:
             chunk = min(chunk, max(8, -(-b // (4 * 8)) * 8))
         self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
         self._advance = kernels.advance_parallel if parallel else kernels.advance_serial
+        self._relative_state = (kernels.relative_state_parallel if parallel
+                                else kernels.relative_state)
         self._prm = np.zeros(kernels.NUM_PRM)
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
         self._entry = None
@@ -308,15 +310,15 @@ class Simulator:
             out = np.empty((self.num_envs, width))
         elif out.ndim != 2 or out.shape[0] != self.num_envs or out.shape[1] < width:
             raise ValueError(f"out must have shape ({self.num_envs}, >= {width}), got {out.shape}")
-        kernels.relative_state(self._flat_x, self._flat_v, self._stride, self.num_envs, out,
-                               float(limit))
+        self._relative_state(self._flat_x, self._flat_v, self._stride, self._chunks, out,
+                             float(limit))
         return out
 
     def centroid(self, particles=None) -> np.ndarray:
         """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
         if particles is None:  # every env step asks for this: one compiled pass
             out = np.empty((3, self.num_envs))
-            kernels.centroid(self._flat_x, self._stride, out)
+            kernels.centroid(self._flat_x, self._stride, self._chunks, out)
             return out.T
         x = self._x[particles]
         return np.add.reduce(x, axis=0).T * (1.0 / x.shape[0])  # mean, without its overhead
@@ -325,7 +327,7 @@ class Simulator:
         """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
         if particles is None:
             out = np.empty((3, self.num_envs))
-            kernels.centroid(self._flat_v, self._stride, out)
+            kernels.centroid(self._flat_v, self._stride, self._chunks, out)
             return out.T
         v = self._v[particles]
         return np.add.reduce(v, axis=0).T * (1.0 / v.shape[0])
