@@ -174,15 +174,18 @@ class MassSpringVectorEnv(VectorEnv):
             return
         positions, velocities = [], []
         masses, stiffness = self.sim.mass, self.sim.stiffness
-        for i in indices:
+        scales = np.ones(indices.size)
+        # Each env's draws in a fixed order from its own generator: mass, stiffness, task.
+        for n, i in enumerate(indices.tolist()):
             rng = self._rngs[i]
             if self.mass_range is not None:
                 masses[i] = rng.uniform(*self.mass_range)
-            scale = 1.0 if self.stiffness_scale_range is None else rng.uniform(*self.stiffness_scale_range)
-            stiffness[i] = scale * self.nominal_stiffness
-            x, v = self.task.initial_state(int(i), rng)
+            if self.stiffness_scale_range is not None:
+                scales[n] = rng.uniform(*self.stiffness_scale_range)
+            x, v = self.task.initial_state(i, rng)
             positions.append(x)
             velocities.append(v)
+        stiffness[indices] = scales[:, None] * self.nominal_stiffness
         # One validated update for all resetting envs (not one per env: that is O(B^2)).
         self.sim.set_mass(masses)
         self.sim.set_stiffness(*stiffness.T)

@@ -84,12 +84,15 @@ class HoldHeight(Task):
         self.hold_steps = max(1, round(self.hold_time / control_dt))
         self.steps_within = np.zeros(num_envs, dtype=np.int64)
         self._never = np.zeros(num_envs, dtype=bool)  # no early end of its own
+        # Every episode starts from the same state (read-only: shared by all envs).
+        self._start = body.positions - np.array([self.centre[0], self.bottom, self.centre[2]])
+        self._at_rest = np.zeros_like(self._start)
+        self._start.flags.writeable = self._at_rest.flags.writeable = False
 
     def initial_state(self, index, rng):
         self.targets[index] = rng.uniform(*self.range)
         self.steps_within[index] = 0
-        positions = self.body.positions - np.array([self.centre[0], self.bottom, self.centre[2]])
-        return positions, np.zeros_like(positions)
+        return self._start, self._at_rest
 
     def extras(self, sim):
         extras = np.empty((self.num_envs, 2))
