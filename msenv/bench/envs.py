@@ -6,7 +6,7 @@ sampled before the timing; the timing is of `step` (and the single env's `reset`
 ends) only. Rows:
 
 - `gymnasium.make` single env, with its default wrappers (TimeLimit, OrderEnforcing,
-  PassiveEnvChecker), stepped and reset from Python;
+  PassiveEnvChecker), stepped and reset from Python; SoftLanding's too, for reference;
 - the native vector env (`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`):
   B bodies in one Simulator call per step;
 - Gymnasium's SyncVectorEnv over B single envs (one process, a Python loop);
@@ -28,6 +28,7 @@ import numpy as np
 from msenv.bench.timing import enter, interleaved
 
 ENV_ID = "msenv/HoldHeight-v0"
+SOFT_ID = "msenv/SoftLanding-v0"  # its single env is timed too, for reference
 SINGLE_TARGET = 20_000.0  # env steps/s of the single env via gymnasium.make
 NATIVE_TARGET = (1024, 1_000_000.0)  # env steps/s of the native vector env at this B
 SYNC_RATIO_TARGET = 100.0  # native over SyncVectorEnv at the same B
@@ -60,9 +61,13 @@ def _actions(space, steps: int, num_envs: int | None, seed: int = 0) -> np.ndarr
     return rng.uniform(space.low.min(), space.high.max(), shape).astype(space.dtype)
 
 
-def single_runner(steps: int):
-    """(run, work, close) of `gymnasium.make(ENV_ID)`: reset at episode ends, inside the timing."""
-    env = make_single()
+def single_runner(steps: int, env_id: str = ENV_ID):
+    """(run, work, close) of `gymnasium.make(env_id)`: reset at episode ends, inside the timing."""
+    import gymnasium as gym
+
+    import msenv  # noqa: F401
+
+    env = gym.make(env_id)
     env.reset(seed=0)
     actions = _actions(env.action_space, steps, None)
     for action in actions[:20]:  # warm-up: first-step checks and caches
@@ -118,8 +123,9 @@ def physics_runner(num_envs: int, params, substeps: int, steps: int):
 
 
 def _steps_for(num_envs: int, quick: bool) -> int:
-    """Control steps per repeat: about 40k env steps (10k quick), at least 6 steps."""
-    total = 10_000 if quick else 40_000
+    """Control steps per repeat: about 100k env steps (10k quick), at least 6 steps: long
+    enough (0.1 s at B = 1024) that a burst of outside load does not take a whole repeat."""
+    total = 10_000 if quick else 100_000
     return max(6, total // num_envs)
 
 
@@ -135,12 +141,18 @@ def run(quick: bool = False) -> list[dict]:
     cores = os.cpu_count() or 1
 
     with contextlib.ExitStack() as stack:
-        runner = enter(stack, single_runner(4000 if quick else 20000))
-        single = interleaved({"single": runner}, repeats, 0.0)["single"]
+        steps = 4000 if quick else 20000
+        runners = {"single": enter(stack, single_runner(steps)),
+                   "soft": enter(stack, single_runner(steps, SOFT_ID))}
+        rates = interleaved(runners, repeats, 0.0)
+    single = rates["single"]
     rows = [dict(section="envs", name="gymnasium.make single env (default wrappers)",
                  num_envs=1, processes=1, env_steps_per_s=single,
                  target=f">= {SINGLE_TARGET:,.0f} steps/s",
-                 met="yes" if single >= SINGLE_TARGET else "no")]
+                 met="yes" if single >= SINGLE_TARGET else "no"),
+            dict(section="envs", name=f"gymnasium.make single env, {SOFT_ID}",
+                 num_envs=1, processes=1, env_steps_per_s=rates["soft"],
+                 note="stiffness actions; its reward reads cell volumes and speeds")]
     native_rows, other_rows = [], []
     for num_envs in native_sizes:
         steps = _steps_for(num_envs, quick)

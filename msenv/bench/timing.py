@@ -8,6 +8,7 @@ each figure is the median of its repeats.
 from __future__ import annotations
 
 import contextlib
+import gc
 import time
 from typing import Callable
 
@@ -18,14 +19,24 @@ Runner = tuple[Callable[[], object], float]
 
 
 def rate_once(run: Callable[[], object], work: float, min_seconds: float) -> float:
-    """Work per second of `run`, called until at least `min_seconds` have passed (once at least)."""
-    count, start = 0, time.perf_counter()
-    while True:
-        run()
-        count += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return work * count / elapsed
+    """Work per second of `run`, called until at least `min_seconds` have passed (once at least).
+
+    The garbage collector is off while timing, as in `timeit`: otherwise a collection of the
+    objects of another runner (1,024 Gymnasium envs under SyncVectorEnv) lands in this one.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        count, start = 0, time.perf_counter()
+        while True:
+            run()
+            count += 1
+            elapsed = time.perf_counter() - start
+            if elapsed >= min_seconds:
+                return work * count / elapsed
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def interleaved(runners: dict[str, Runner], repeats: int, min_seconds: float) -> dict[str, float]:

@@ -15,6 +15,7 @@ PHYSICS_MSENV = {(1, 1), (1, 64), (1, 1024), (2, 1), (2, 64), (3, 1), (3, 64)}
 PHYSICS_MUJOCO = {(1, 1), (2, 1), (3, 1), (1, 64), (2, 64), (3, 64)}
 ENVS = {
     ("gymnasium.make single env (default wrappers)", 1),
+    ("gymnasium.make single env, msenv/SoftLanding-v0", 1),
     *(("native vector env (make_vec, vector_entry_point)", b) for b in (2, 16, 64, 1024)),
     ("Gymnasium SyncVectorEnv over gymnasium.make", 64),
     ("Gymnasium AsyncVectorEnv over gymnasium.make", 2),
