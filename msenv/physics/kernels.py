@@ -29,8 +29,8 @@ NUM_WORK = 12
 
 # Rows of the per-body scratch array (K * B).
 (S_STEP, S_INV_MASS, S_STRETCH, S_HEALTH, S_FASTEST, S_RR, S_RR_NEW, S_BB, S_PAP, S_ALPHA, S_BETA,
- S_CONVERGED) = range(12)
-NUM_SCRATCH = 12
+ S_CONVERGED, S_NORMAL) = range(13)
+NUM_SCRATCH = 13
 
 # Rows of the per-body contact record (5 * B).
 C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK = range(5)
@@ -121,6 +121,22 @@ def _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, 
                 spr[st + b] = max(k[kt + b] * (1.0 - length0 / length), 0.0)
 
 
+@njit(inline="always", **_JIT)
+def _floor_normal(y, vy, kf, cf):
+    """Floor y = 0: the normal force N = max(0, kf * depth - cf * v_y) while y < 0, else 0."""
+    inside = 1.0 if y < 0.0 else 0.0
+    normal = inside * (-kf * y - cf * vy)
+    pushing = 1.0 if normal > 0.0 else 0.0
+    return normal * pushing
+
+
+@njit(inline="always", **_JIT)
+def _friction_slip(normal, vx, vz, mu, eps2):
+    """Regularized Coulomb friction: the force is -slip * v_t on the tangential velocity
+    v_t = (v_x, v_z), slip = mu N / sqrt(|v_t|^2 + eps^2)."""
+    return mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
+
+
 @njit(**_JIT)
 def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
             contact, record, spr, floor_jac, store_jacobian):
@@ -142,8 +158,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
     _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
                    store_jacobian)
 
-    # Floor y = 0: normal N = max(0, kf * depth - cf * v_y) while y < 0; regularized Coulomb
-    # friction -mu N v_t / sqrt(|v_t|^2 + eps^2) on the tangential velocity v_t = (v_x, v_z).
+    # Floor y = 0: normal force and regularized Coulomb friction (_floor_normal, _friction_slip).
     cfx = _row(C_FX, nb, b0)
     cfy = _row(C_FY, nb, b0)
     cfz = _row(C_FZ, nb, b0)
@@ -153,14 +168,10 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
         for b in range(m):
-            y = x[ry + b]
-            inside = 1.0 if y < 0.0 else 0.0
-            normal = inside * (-kf * y - cf * v[ry + b])
-            pushing = 1.0 if normal > 0.0 else 0.0
-            normal = normal * pushing
+            normal = _floor_normal(x[ry + b], v[ry + b], kf, cf)
             vx = v[rx + b]
             vz = v[rz + b]
-            slip = mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
+            slip = _friction_slip(normal, vx, vz, mu, eps2)
             f[rx + b] -= slip * vx
             f[ry + b] += normal
             f[rz + b] -= slip * vz
@@ -170,6 +181,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
                 contact[cfz + b] -= slip * vz
                 contact[cn + b] += normal
             if store_jacobian:
+                pushing = 1.0 if normal > 0.0 else 0.0
                 floor_jac[rx + b] = kf * pushing
                 floor_jac[ry + b] = cf * pushing
                 floor_jac[rz + b] = slip
@@ -177,7 +189,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
 
 @njit(**_JIT)
 def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                      scratch, contact, spr, normal_row, explicit_euler):
+                      scratch, contact, spr, explicit_euler):
     """One semi-implicit (or explicit) Euler substep of bodies b0..b1, in two passes.
 
     The same arithmetic as _forces followed by the update and the health sums, fused: the
@@ -199,6 +211,7 @@ def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm
     inv_mass = _row(S_INV_MASS, nb, b0)
     health = _row(S_HEALTH, nb, b0)
     fastest = _row(S_FASTEST, nb, b0)
+    normal_row = _row(S_NORMAL, nb, b0)
     cfx = _row(C_FX, nb, b0)
     cfy = _row(C_FY, nb, b0)
     cfz = _row(C_FZ, nb, b0)
@@ -215,19 +228,15 @@ def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm
         # Floor y = 0, as in _forces: the normal force first, then friction where it pushes.
         touching = 0.0
         for b in range(m):
-            y = x[ry + b]
-            inside = 1.0 if y < 0.0 else 0.0
-            normal = inside * (-kf * y - cf * v[ry + b])
-            pushing = 1.0 if normal > 0.0 else 0.0
-            normal = normal * pushing
-            normal_row[b] = normal
-            touching += pushing
+            normal = _floor_normal(x[ry + b], v[ry + b], kf, cf)
+            scratch[normal_row + b] = normal
+            touching += 1.0 if normal > 0.0 else 0.0
         if touching > 0.0:
             for b in range(m):
-                normal = normal_row[b]
+                normal = scratch[normal_row + b]
                 vx = v[rx + b]
                 vz = v[rz + b]
-                slip = mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
+                slip = _friction_slip(normal, vx, vz, mu, eps2)
                 f[rx + b] -= slip * vx
                 f[ry + b] += normal
                 f[rz + b] -= slip * vz
@@ -265,7 +274,7 @@ def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm
             v[rx + b] = qx
             v[ry + b] = qy
             v[rz + b] = qz
-            # The health sums in _health's order: component by component, x + v.
+            # The health sums in advance_chunk's order: component by component, x + v.
             total = scratch[health + b] + (px + qx)
             total += py + qy
             scratch[health + b] = total + (pz + qz)
@@ -491,7 +500,6 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
 
     # The explicit substep keeps f at the base force of the coming substep (see there).
     explicit = integrator == SEMI_IMPLICIT or integrator == EULER
-    normal_row = work[W_X0][o:o + m]
     if explicit:
         _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, rows // 3)
 
@@ -502,7 +510,7 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
 
         if explicit:
             _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb,
-                              b0, b1, scratch, contact, spr, normal_row, integrator == EULER)
+                              b0, b1, scratch, contact, spr, integrator == EULER)
         elif integrator == RK4:
             for r in range(rows):
                 base = _row(r, nb, b0)

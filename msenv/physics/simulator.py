@@ -57,22 +57,19 @@ class Simulator:
         # the same L1 cache sets: 10-20 % slower at B = 1024 and 4096). The kernels take the
         # storage flat with P as the row stride; the (.., B) views below are the bodies.
         p = self._stride = _padded(b)
-        self._store_x = np.zeros((n, 3, p))
-        self._store_v = np.zeros((n, 3, p))
-        self._store_ext = np.zeros((n, 3, p))
-        self._store_mass = np.ones(p)
-        self._store_k = np.zeros((3, p))
-        self._store_contact = np.zeros((kernels.NUM_CONTACT, p))
-        self._store_unstable = np.zeros(p, dtype=np.bool_)
-        self._store_time = np.zeros(p)
-        self._x = self._store_x[:, :, :b]
-        self._v = self._store_v[:, :, :b]
-        self._ext = self._store_ext[:, :, :b]
-        self._mass = self._store_mass[:b]
-        self._k = self._store_k[:, :b]
-        self._contact = self._store_contact[:, :b]
-        self._unstable = self._store_unstable[:b]
-        self._time = self._store_time[:b]
+
+        def storage(*rows, fill=0.0, dtype=np.float64):
+            store = np.full(rows + (p,), fill, dtype=dtype)
+            return store, store[..., :b]
+
+        self._store_x, self._x = storage(n, 3)
+        self._store_v, self._v = storage(n, 3)
+        self._store_ext, self._ext = storage(n, 3)
+        self._store_mass, self._mass = storage(fill=1.0)  # padding: never stepped, never 1/0
+        self._store_k, self._k = storage(3)
+        self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
+        self._store_unstable, self._unstable = storage(fill=False, dtype=np.bool_)
+        self._store_time, self._time = storage()
         self.stiffness_version = 0
         """counts the calls that set spring constants: a cache of anything derived from them
         is current while this is unchanged"""
