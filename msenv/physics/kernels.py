@@ -599,27 +599,17 @@ def _relative_rows(x, v, nb, b0, b1, out, limit):
     width = uint64(6 + 6 * n)
     m = uint64(b1 - b0)
     o = uint64(b0)
-    scale = 1.0 / n
     # The block's rows are padded off multiples of 4 KiB, which would map all of them onto
     # one L1 cache set (the copy out was 2.5x slower).
     block = np.empty((width, m + uint64(16)), dtype=out.dtype)
-    centre = np.empty((6, m + uint64(16)))
+    centre = np.empty((3, m + uint64(16)))
+    velocity = np.empty((3, m + uint64(16)))
+    _centroid_rows(x, nb, b0, b1, centre, uint64(0))
+    _centroid_rows(v, nb, b0, b1, velocity, uint64(0))
     for c in range(3):
-        first = _row(c, nb, b0)
-        for b in range(m):
-            centre[c, b] = x[first + b]
-            centre[3 + c, b] = v[first + b]
-        for i in range(1, n):
-            row = _row(3 * i + c, nb, b0)
-            for b in range(m):
-                centre[c, b] += x[row + b]
-                centre[3 + c, b] += v[row + b]
-        for b in range(m):
-            centre[c, b] *= scale
-            centre[3 + c, b] *= scale
-    for c in range(6):
         for b in range(m):
             block[c, b] = min(max(centre[c, b], -limit), limit)
+            block[3 + c, b] = min(max(velocity[c, b], -limit), limit)
     for i in range(n):
         for c in range(3):
             row = _row(3 * i + c, nb, b0)
@@ -627,7 +617,7 @@ def _relative_rows(x, v, nb, b0, b1, out, limit):
             col_v = col + uint64(3 * n)
             for b in range(m):
                 block[col, b] = min(max(x[row + b] - centre[c, b], -limit), limit)
-                block[col_v, b] = min(max(v[row + b] - centre[3 + c, b], -limit), limit)
+                block[col_v, b] = min(max(v[row + b] - velocity[c, b], -limit), limit)
     for b in range(m):
         for col in range(width):
             out[o + b, col] = block[col, b]
@@ -658,22 +648,22 @@ def relative_state_parallel(x, v, nb, chunks, out, limit):
         _relative_rows(x, v, nb, chunks[c], chunks[c + 1], out, limit)
 
 
-@njit(**_JIT)
-def _centroid_rows(a, nb, b0, b1, out):
+@njit(inline="always", **_JIT)
+def _centroid_rows(a, nb, b0, b1, out, first):
+    """out[c, first + b - b0] for bodies b = b0..b1: see centroid."""
     n = a.shape[0] // (3 * nb)
     m = uint64(b1 - b0)
-    o = uint64(b0)
     scale = 1.0 / n
     for c in range(3):
-        first = _row(c, nb, b0)
+        row = _row(c, nb, b0)
         for b in range(m):
-            out[c, o + b] = a[first + b]
+            out[c, first + b] = a[row + b]
         for i in range(1, n):
             row = _row(3 * i + c, nb, b0)
             for b in range(m):
-                out[c, o + b] += a[row + b]
+                out[c, first + b] += a[row + b]
         for b in range(m):
-            out[c, o + b] *= scale
+            out[c, first + b] *= scale
 
 
 @njit(**_JIT)
@@ -681,5 +671,5 @@ def centroid(a, nb, chunks, out):
     """out (3, B) = the mean over particles of a flat (N, 3, nb) storage, for the bodies
     chunks[0]..chunks[-1], summed particle by particle and scaled by 1/N (numpy's order)."""
     for c in range(chunks.shape[0] - 1):
-        _centroid_rows(a, nb, chunks[c], chunks[c + 1], out)
+        _centroid_rows(a, nb, chunks[c], chunks[c + 1], out, uint64(chunks[c]))
 
