@@ -8,6 +8,13 @@ No fast-math and numpy's error model: IEEE arithmetic bit for bit, and a divisio
 gives inf/NaN (caught by the health check) instead of a branch in the loop.
 
 Row r of a flat (R, B) array for bodies b0.. starts at offset r * B + b0; `_row` computes it.
+
+A loop over particles whose inner loop writes several rows of one array (x, y, z of f, say)
+reads the particle numbers from an array, `particles` (0..N-1), instead of counting them. LLVM
+guards each vectorized inner loop with a check that the rows it writes do not overlap the rows
+it reads; where the row offsets are affine in the particle number, it hoists that check out of
+the particle loop, where it spans all rows of the array, always fails, and the loop runs scalar
+(at B = 1024 the update pass was 1.3x slower so). A loaded offset keeps the check per particle.
 """
 
 from __future__ import annotations
@@ -46,13 +53,13 @@ def _row(r, num_bodies, b0):
 
 
 @njit(inline="always", **_JIT)  # inlined: a call per substep costs 20 % at B = 1
-def _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, rows_from, rows_to):
-    """f = ext - drag v - m g (y) for particles rows_from..rows_to of bodies b0..b1."""
+def _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, particles):
+    """f = ext - drag v - m g (y) for bodies b0..b1."""
     m = uint64(b1 - b0)
     o = uint64(b0)
     g = prm[GRAVITY]
     drag = prm[DRAG]
-    for i in range(rows_from, rows_to):
+    for i in particles:
         rx = _row(3 * i, nb, b0)
         ry = _row(3 * i + 1, nb, b0)
         rz = _row(3 * i + 2, nb, b0)
@@ -139,13 +146,12 @@ def _friction_slip(normal, vx, vz, mu, eps2):
 
 @njit(**_JIT)
 def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
-            contact, record, spr, floor_jac, store_jacobian):
+            contact, record, spr, floor_jac, store_jacobian, particles):
     """Total force f on bodies b0..b1 at state (x, v); optionally the implicit Jacobian terms.
 
     x, v, ext, f, floor_jac: flat (N, 3, B); k: flat (3, B); spr: flat (4, S, B);
     scratch: flat (NUM_SCRATCH, B); contact: flat (NUM_CONTACT, B); nb: B.
     """
-    n = x.shape[0] // (3 * nb)
     m = uint64(b1 - b0)
     kf = prm[FLOOR_K]
     cf = prm[FLOOR_C]
@@ -153,7 +159,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
     eps2 = prm[FRICTION_V] * prm[FRICTION_V]
 
     # Gravity, viscous drag and external forces.
-    _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, n)
+    _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, particles)
 
     _spring_forces(x, v, f, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch, spr,
                    store_jacobian)
@@ -163,7 +169,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
     cfy = _row(C_FY, nb, b0)
     cfz = _row(C_FZ, nb, b0)
     cn = _row(C_NORMAL, nb, b0)
-    for i in range(n):
+    for i in particles:
         rx = _row(3 * i, nb, b0)
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
@@ -189,7 +195,7 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
 
 @njit(**_JIT)
 def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                      scratch, contact, spr, explicit_euler):
+                      scratch, contact, spr, explicit_euler, particles):
     """One semi-implicit (or explicit) Euler substep of bodies b0..b1, in two passes.
 
     The same arithmetic as _forces followed by the update and the health sums, fused: the
@@ -198,7 +204,6 @@ def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm
     must hold that on entry). Friction is skipped for a particle that touches the floor in
     none of these bodies: it is exactly zero there.
     """
-    n = x.shape[0] // (3 * nb)
     m = uint64(b1 - b0)
     o = uint64(b0)
     g = prm[GRAVITY]
@@ -221,17 +226,17 @@ def _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm
     for b in range(m):
         scratch[health + b] = 0.0
         scratch[fastest + b] = 0.0
-    for i in range(n):
+    for i in particles:
         rx = _row(3 * i, nb, b0)
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
         # Floor y = 0, as in _forces: the normal force first, then friction where it pushes.
-        touching = 0.0
+        touching = 0  # an integer count: a float sum would keep the loop scalar
         for b in range(m):
             normal = _floor_normal(x[ry + b], v[ry + b], kf, cf)
             scratch[normal_row + b] = normal
-            touching += 1.0 if normal > 0.0 else 0.0
-        if touching > 0.0:
+            touching += 1 if normal > 0.0 else 0
+        if touching > 0:
             for b in range(m):
                 normal = scratch[normal_row + b]
                 vx = v[rx + b]
@@ -330,13 +335,13 @@ def _spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, si
 
 
 @njit(**_JIT)
-def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb, b0, b1):
+def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb, b0, b1,
+                     particles):
     """out = A p with A = M + h (drag + D + floor damping) + h^2 (K + floor stiffness)."""
-    n = p.shape[0] // (3 * nb)
     m = uint64(b1 - b0)
     o = uint64(b0)
     drag = prm[DRAG]
-    for i in range(n):
+    for i in particles:
         rx = _row(3 * i, nb, b0)
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
@@ -367,7 +372,7 @@ def _dot(a, c, out, nb, b0, b1):
 
 @njit(**_JIT)
 def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, work,
-                      spr, scratch, contact):
+                      spr, scratch, contact, particles):
     """Linearized backward Euler (Baraff & Witkin 1998), solved by matrix-free CG per body.
 
     (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v);  v += dv;  x += h v.
@@ -391,7 +396,7 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
     beta = scratch[S_BETA * nb:(S_BETA + 1) * nb]
     converged = scratch[S_CONVERGED * nb:(S_CONVERGED + 1) * nb]
     _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1, scratch,
-            contact, True, spr, floor_jac, True)
+            contact, True, spr, floor_jac, True, particles)
 
     # Right-hand side h f - h^2 K v, with K the (positive) stiffness of springs and floor.
     for r in range(rows):
@@ -424,7 +429,7 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
         if remaining == 0:
             break
         _system_operator(direction, a_direction, mass, k, springs, types, spr, floor_jac, prm,
-                         h, nb, b0, b1)
+                         h, nb, b0, b1, particles)
         _dot(direction, a_direction, pap, nb, b0, b1)
         for b in range(m):
             # A converged body takes no further step, so it ends where it would alone.
@@ -448,6 +453,14 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
         for b in range(m):
             v[base + b] += dv[base + b]
             x[base + b] += h[o + b] * v[base + b]
+
+
+@njit(inline="always", **_JIT)
+def _failing(step, health, stretch, fastest, max_stretch, max_speed):
+    """1 for a body still stepping (step > 0) whose substep failed the health check, else 0:
+    a non-finite health sum, a stretch past max_stretch or a speed past max_speed."""
+    fine = (abs(health) < np.inf) & (stretch <= max_stretch) & (fastest <= max_speed)
+    return 1 if (step > 0.0) & (not fine) else 0
 
 
 @njit(**_JIT)
@@ -500,8 +513,9 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
 
     # The explicit substep keeps f at the base force of the coming substep (see there).
     explicit = integrator == SEMI_IMPLICIT or integrator == EULER
+    particles = np.arange(rows // 3)  # see the module's docstring
     if explicit:
-        _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, 0, rows // 3)
+        _base_forces(x, v, ext, f, mass, prm, nb, b0, b1, particles)
 
     for _ in range(substeps):
         for b in range(m):
@@ -510,7 +524,7 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
 
         if explicit:
             _explicit_substep(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb,
-                              b0, b1, scratch, contact, spr, integrator == EULER)
+                              b0, b1, scratch, contact, spr, integrator == EULER, particles)
         elif integrator == RK4:
             for r in range(rows):
                 base = _row(r, nb, b0)
@@ -521,7 +535,7 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                     vacc[base + b] = 0.0
             for stage in range(4):
                 _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                        scratch, contact, stage == 0, spr, floor_jac, False)
+                        scratch, contact, stage == 0, spr, floor_jac, False, particles)
                 weight = 1.0 if stage == 0 or stage == 3 else 2.0
                 fraction = 0.5 if stage < 2 else 1.0
                 for r in range(rows):
@@ -539,7 +553,7 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                     v[base + b] = v0[base + b] + scratch[h + b] / 6.0 * vacc[base + b]
         else:
             _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, nb, b0, b1,
-                              work, spr, scratch, contact)
+                              work, spr, scratch, contact, particles)
 
         # Health: a non-finite state (the sum propagates NaN and inf), an extreme stretch, or
         # a particle outrunning the time step (max |v_c| past MAX_SPEED). The explicit
@@ -555,10 +569,14 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                 for b in range(m):
                     scratch[health + b] += x[base + b] + v[base + b]
                     scratch[fastest + b] = max(scratch[fastest + b], abs(v[base + b]))
+        # Counted first in a loop without branches (vectorized), handled only if any.
+        failing = 0
         for b in range(m):
-            if scratch[h + b] > 0.0 and not (np.isfinite(scratch[health + b])
-                                             and scratch[stretch + b] <= max_stretch
-                                             and scratch[fastest + b] <= max_speed):
+            failing += _failing(scratch[h + b], scratch[health + b], scratch[stretch + b],
+                                scratch[fastest + b], max_stretch, max_speed)
+        for b in range(m if failing > 0 else 0):
+            if _failing(scratch[h + b], scratch[health + b], scratch[stretch + b],
+                        scratch[fastest + b], max_stretch, max_speed):
                 unstable[o + b] = True
                 scratch[h + b] = 0.0
                 for r in range(rows):
@@ -566,7 +584,7 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                     x[base + b] = xback[base + b]
                     v[base + b] = vback[base + b]
                 if explicit:  # its coming base force, from the restored state
-                    _base_forces(x, v, ext, f, mass, prm, nb, o + b, o + b + 1, 0, rows // 3)
+                    _base_forces(x, v, ext, f, mass, prm, nb, o + b, o + b + 1, particles)
     for b in range(m):
         if not unstable[o + b]:
             time[o + b] += substeps * dt
@@ -672,4 +690,3 @@ def centroid(a, nb, chunks, out):
     chunks[0]..chunks[-1], summed particle by particle and scaled by 1/N (numpy's order)."""
     for c in range(chunks.shape[0] - 1):
         _centroid_rows(a, nb, chunks[c], chunks[c + 1], out, uint64(chunks[c]))
-
