@@ -2,8 +2,8 @@
 
 Layout: every per-particle array is (N, 3, B) — particle, component, body — passed flat, so
 the innermost loop of every pass runs over bodies, which share one topology. Those loops read
-contiguous memory, have no reductions and index with unsigned offsets (no wraparound checks),
-so LLVM vectorizes them; a body computes exactly the same numbers whatever batch it is in.
+contiguous memory, have no float reductions (LLVM may not reorder a float sum; counts are
+integers) and index with unsigned offsets (no wraparound checks), so LLVM vectorizes them; a body computes exactly the same numbers whatever batch it is in.
 No fast-math and numpy's error model: IEEE arithmetic bit for bit, and a division by zero
 gives inf/NaN (caught by the health check) instead of a branch in the loop.
 
@@ -14,7 +14,8 @@ reads the particle numbers from an array, `particles` (0..N-1), instead of count
 guards each vectorized inner loop with a check that the rows it writes do not overlap the rows
 it reads; where the row offsets are affine in the particle number, it hoists that check out of
 the particle loop, where it spans all rows of the array, always fails, and the loop runs scalar
-(at B = 1024 the update pass was 1.3x slower so). A loaded offset keeps the check per particle.
+(a semi-implicit substep at B = 1024 took 1.3x as long so). A loaded offset keeps the check per
+particle.
 """
 
 from __future__ import annotations
