@@ -1,0 +1,37 @@
+"""The kernel's compile options: what its speed rests on, checked where numba can break it."""
+
+import re
+
+import numpy as np
+from numba import njit
+
+from msenv.physics import kernels
+from msenv.physics.kernels import _DistinctArrays
+
+
+def _add(a, b):
+    for i in range(a.shape[0]):
+        a[i] += b[i]
+
+
+def _noalias_pointers(dispatcher) -> set[str]:
+    """Names of the pointer arguments marked noalias in the compiled function's definition."""
+    ir = next(iter(dispatcher.inspect_llvm().values()))
+    define = next(line for line in ir.splitlines() if line.startswith("define") and "_add" in line)
+    return set(re.findall(r'noalias[^,%]*%"?([\w.]+)', define))
+
+
+def test_distinct_arrays_pipeline_marks_array_data_noalias():
+    plain, distinct = njit(_add), njit(pipeline_class=_DistinctArrays)(_add)
+    a, b = np.zeros(5), np.arange(5.0)
+    plain(a, b)
+    distinct(a, b)
+    np.testing.assert_array_equal(a, 2 * np.arange(5.0))
+    marked = _noalias_pointers(distinct) - _noalias_pointers(plain)
+    # Each array's data pointer (arg.<name>.4 in numba's array layout) is among the marked.
+    assert {"arg.a.4", "arg.b.4"} <= marked, marked
+
+
+def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
+    for function in (kernels.advance_chunk, kernels._explicit_substep):
+        assert function._compiler.pipeline_class is _DistinctArrays
