@@ -80,8 +80,11 @@ class Simulator:
         self._last_substeps = 1
         chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         parallel = b >= _PARALLEL_MIN_BODIES
-        if parallel:  # numba's prange keeps 2 or 3 chunks on one thread: at least 4 (measured)
-            chunk = min(chunk, max(8, -(-b // (4 * 8)) * 8))
+        # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
+        # and at B = 1024 8 chunks of 128 beat 4 of 256 once the kernel lost its overlap checks
+        # between arrays (measured; 16 were no better).
+        if parallel:
+            chunk = min(chunk, max(8, -(-b // (8 * 8)) * 8))
         self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
         self._advance = kernels.advance_parallel if parallel else kernels.advance_serial
         self._relative_state = (kernels.relative_state_parallel if parallel
