@@ -56,7 +56,9 @@ class _DistinctArrays(CompilerBase):
     Only for functions whose callers pass a different buffer for every array argument (no two
     views of one array), and whose threads write disjoint bodies: advance_chunk and
     _explicit_substep, called from advance_parallel / advance_serial with the Simulator's own
-    buffers. At B = 1024: a semi-implicit substep 1.2x faster, bit for bit the same numbers.
+    buffers, and _relative_rows and centroid, whose output is the caller's (B, ...) array (the
+    Simulator checks its shape, which no view of its storage has). At B = 1024: a
+    semi-implicit substep 1.2x faster, relative_state 1.1x, bit for bit the same numbers.
     """
 
     def define_pipelines(self):
@@ -631,7 +633,7 @@ def advance_serial(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, inte
                       time)
 
 
-@njit(**_JIT)
+@njit(**_DISTINCT)
 def _relative_rows(x, v, nb, b0, b1, out, limit):
     """Rows b0..b1 of relative_state (see there). Indices are unsigned, as in the kernel."""
     n = x.shape[0] // (3 * nb)
@@ -705,7 +707,7 @@ def _centroid_rows(a, nb, b0, b1, out, first):
             out[c, first + b] *= scale
 
 
-@njit(**_JIT)
+@njit(**_DISTINCT)
 def centroid(a, nb, chunks, out):
     """out (3, B) = the mean over particles of a flat (N, 3, nb) storage, for the bodies
     chunks[0]..chunks[-1], summed particle by particle and scaled by 1/N (numpy's order)."""

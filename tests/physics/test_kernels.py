@@ -33,5 +33,6 @@ def test_distinct_arrays_pipeline_marks_array_data_noalias():
 
 
 def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
-    for function in (kernels.advance_chunk, kernels._explicit_substep):
+    for function in (kernels.advance_chunk, kernels._explicit_substep, kernels._relative_rows,
+                     kernels.centroid):
         assert function._compiler.pipeline_class is _DistinctArrays
