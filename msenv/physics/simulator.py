@@ -10,9 +10,9 @@ from msenv.physics.params import INTEGRATORS, PhysicsParams, check_integer, chec
 
 __all__ = ["Simulator"]
 
-# Bodies per compiled chunk: long inner loops amortize each spring loop's setup (its runtime
-# alias checks cost about as much as 16 bodies), yet a chunk's rows stay in the core's L2 over
-# all substeps. 256 cubes of 8 particles measured best at B = 1024 and 4096 on two threads.
+# Bodies per compiled chunk, at most: long inner loops amortize each spring loop's setup (its
+# run-time overlap checks between rows of one array), yet a chunk's rows stay in the core's L2
+# over all substeps. 256 cubes of 8 particles measured best at B = 4096 on two threads.
 _CHUNK_FLOATS = 6144
 # Below this many bodies one thread is faster than waking the pool.
 _PARALLEL_MIN_BODIES = 256
