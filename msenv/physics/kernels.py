@@ -3,7 +3,8 @@
 Layout: every per-particle array is (N, 3, B) — particle, component, body — passed flat, so
 the innermost loop of every pass runs over bodies, which share one topology. Those loops read
 contiguous memory, have no float reductions (LLVM may not reorder a float sum; counts are
-integers) and index with unsigned offsets (no wraparound checks), so LLVM vectorizes them; a body computes exactly the same numbers whatever batch it is in.
+integers) and index with unsigned offsets (no wraparound checks), so LLVM vectorizes them; a
+body computes exactly the same numbers whatever batch it is in.
 No fast-math and numpy's error model: IEEE arithmetic bit for bit, and a division by zero
 gives inf/NaN (caught by the health check) instead of a branch in the loop.
 
@@ -597,7 +598,9 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
         for b in range(m):
             failing += _failing(scratch[h + b], scratch[health + b], scratch[stretch + b],
                                 scratch[fastest + b], max_stretch, max_speed)
-        for b in range(m if failing > 0 else 0):
+        if failing == 0:
+            continue
+        for b in range(m):
             if _failing(scratch[h + b], scratch[health + b], scratch[stretch + b],
                         scratch[fastest + b], max_stretch, max_speed):
                 unstable[o + b] = True
