@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
-from numba import njit
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numba import njit
 
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.physics.params import check_integer, check_range
@@ -67,7 +67,8 @@ class MassSpringVectorEnv(VectorEnv):
     def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube",
                  resolution: int = 1, size: float = 1.0, mass: float = 1.0,
                  k_regular: float = 2000.0, k_face: float = 2000.0, k_diagonal: float = 2000.0,
-                 damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1, dt: float = 2e-3, substeps: int = 10,
+                 damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1,
+                 dt: float = 2e-3, substeps: int = 10,
                  integrator: str = "semi-implicit", action_mode: str | None = None,
                  force_mode: str | None = None, max_force: float | None = None,
                  stiffness_range=None, mass_range=None, stiffness_scale_range=None,

@@ -83,7 +83,8 @@ class HoldHeight(Task):
         self.targets = np.zeros(num_envs)
         self.hold_steps = max(1, round(self.hold_time / control_dt))
         self.steps_within = np.zeros(num_envs, dtype=np.int64)
-        self._never = np.zeros(num_envs, dtype=bool)  # no early end of its own
+        self._never = np.zeros(num_envs, dtype=bool)  # no early end of its own (shared)
+        self._never.flags.writeable = False
         # Every episode starts from the same state (read-only: shared by all envs).
         self._start = body.positions - np.array([self.centre[0], self.bottom, self.centre[2]])
         self._at_rest = np.zeros_like(self._start)

@@ -59,9 +59,9 @@ class SoftLanding(Task):
 
     ## Arguments
     The env's keyword arguments (body, resolution, size, mass, k_regular, k_face, k_diagonal,
-    damping, stiffness_damping, drag, dt (2 ms), substeps (10 per env step), integrator, action_mode, force_mode,
-    max_force, stiffness_range, mass_range, stiffness_scale_range, arena_size, render_mode,
-    ...) and this task's: drop_height_range, max_tilt, max_lateral_speed, impact_weight (2),
+    damping, stiffness_damping, drag, dt (2 ms), substeps (10 per env step), integrator,
+    action_mode, force_mode, max_force, stiffness_range, mass_range, stiffness_scale_range,
+    arena_size, render_mode, ...) and this task's: drop_height_range, max_tilt, max_lateral_speed, impact_weight (2),
     bounce_weight (5), shape_weight (2), settle_bonus (5), collapse_penalty (10),
     min_volume_ratio (0.3), settle_speed (0.05 m/s), settle_shape_tolerance (0.03),
     bounce_clearance (0.01 m). Invalid values raise ValueError naming the argument.
