@@ -45,13 +45,13 @@ def preload_forkserver() -> None:
         ["msenv.bench.envs", "stable_baselines3.common.vec_env.subproc_vec_env"])
 
 
-def make_single():
+def make_single(env_id: str = ENV_ID):
     """The single env as `gymnasium.make` gives it (module level: picklable for processes)."""
     import gymnasium as gym
 
     import msenv  # noqa: F401  (registers the ids)
 
-    return gym.make(ENV_ID)
+    return gym.make(env_id)
 
 
 def _actions(space, steps: int, num_envs: int | None, seed: int = 0) -> np.ndarray:
@@ -63,11 +63,7 @@ def _actions(space, steps: int, num_envs: int | None, seed: int = 0) -> np.ndarr
 
 def single_runner(steps: int, env_id: str = ENV_ID):
     """(run, work, close) of `gymnasium.make(env_id)`: reset at episode ends, inside the timing."""
-    import gymnasium as gym
-
-    import msenv  # noqa: F401
-
-    env = gym.make(env_id)
+    env = make_single(env_id)
     env.reset(seed=0)
     actions = _actions(env.action_space, steps, None)
     for action in actions[:20]:  # warm-up: first-step checks and caches

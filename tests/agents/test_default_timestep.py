@@ -20,10 +20,9 @@ FINE = dict(dt=1e-4, substeps=200)
     ("msenv/SoftLanding-v0", LandingSchedule, 0.1, 0.03),
 ])
 def test_default_time_step_scores_like_a_fine_one(env_id, policy, per_episode, mean):
-    default, default_success = episode_returns(
-        policy() if isinstance(policy, type) else policy, SEEDS, env_id)
-    fine, fine_success = episode_returns(
-        policy() if isinstance(policy, type) else policy, SEEDS, env_id, **FINE)
+    fresh = policy if isinstance(policy, type) else lambda: policy  # a stateful one per run
+    default, default_success = episode_returns(fresh(), SEEDS, env_id)
+    fine, fine_success = episode_returns(fresh(), SEEDS, env_id, **FINE)
     assert np.abs(default - fine).max() < per_episode
     assert abs(default.mean() - fine.mean()) < mean
     np.testing.assert_array_equal(default_success, fine_success)
