@@ -8,9 +8,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from msenv.physics.params import check_integer
+from msenv.physics.params import check_integer, check_range
 
-__all__ = ["SpringType", "Body"]
+__all__ = ["SpringType", "Body", "POSITION_LIMIT", "CELL_SIZE_RANGE", "MAX_RESOLUTION"]
+
+POSITION_LIMIT = 1e9
+"""largest |coordinate| in m of a rest position (and of an assigned state, see Simulator): far
+from overflow in every product the kernel forms"""
+CELL_SIZE_RANGE = (1e-4, 1e4)
+"""allowed edge length of a voxel cell in m: a tenth of a millimetre to ten kilometres"""
+MAX_RESOLUTION = 64
+"""largest cube resolution: 64^3 cells, 274,625 particles"""
 
 
 class SpringType(enum.IntEnum):
@@ -104,8 +112,9 @@ class Body:
         positions = np.array(self.positions, dtype=np.float64)
         if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] < 1:
             raise ValueError(f"positions must have shape (N, 3) with N >= 1, got {positions.shape}")
-        if not np.isfinite(positions).all():
-            raise ValueError("positions must be finite")
+        if not (np.abs(positions) <= POSITION_LIMIT).all():  # also catches NaN
+            raise ValueError(f"positions must be finite, each coordinate in "
+                             f"[-{POSITION_LIMIT:g}, {POSITION_LIMIT:g}] m")
         n = positions.shape[0]
         springs = _index_array("springs", self.springs, 2, n)
         spring_types = np.array(self.spring_types, dtype=np.int64).reshape(-1)
@@ -176,15 +185,9 @@ class Body:
         Every cell contributes its 12 edges (REGULAR), 12 face diagonals (FACE) and 4 body
         diagonals (DIAGONAL); a spring shared by two cells exists once.
         """
-        mask = np.asarray(mask)
-        if mask.ndim != 3:
-            raise ValueError(f"mask must be a 3-D (X, Y, Z) array, got shape {mask.shape}")
-        mask = mask.astype(bool)
-        if not mask.any():
-            raise ValueError("mask must have at least one filled cell")
-        if not (np.isfinite(cell_size) and cell_size > 0):
-            raise ValueError(f"cell_size must be in (0, inf), got {cell_size!r}")
-        origin = np.asarray(origin, dtype=np.float64).reshape(3)
+        mask = voxel_mask("mask", mask)
+        cell_size = check_range("cell_size", cell_size, *CELL_SIZE_RANGE, True, True)
+        origin = _point("origin", origin)
 
         cell_index = np.argwhere(mask)  # (C, 3) lattice coordinates of the filled cells
         corner_lattice = cell_index[:, None, :] + _CORNER_OFFSETS[None]  # (C, 8, 3)
@@ -221,18 +224,45 @@ class Body:
     @classmethod
     def cube(cls, size: float = 1.0, resolution: int = 1, origin=(0.0, 0.0, 0.0)) -> "Body":
         """A cube of edge `size` m made of resolution^3 cells; `origin` is its min corner."""
-        resolution = check_integer("resolution", resolution)
-        if not (np.isfinite(size) and size > 0):
-            raise ValueError(f"size must be in (0, inf), got {size!r}")
-        n = int(resolution)
+        n = check_integer("resolution", resolution, high=MAX_RESOLUTION)
+        size = check_range("size", size, CELL_SIZE_RANGE[0] * n, CELL_SIZE_RANGE[1], True, True)
         return cls.from_voxels(np.ones((n, n, n), dtype=bool), size / n, origin)
 
     @classmethod
     def four_cubes(cls, size: float = 1.0, origin=(0.0, 0.0, 0.0)) -> "Body":
         """The seed's four attached cubes: a 2 x 1 x 2 slab of cubes of edge `size` m."""
-        if not (np.isfinite(size) and size > 0):
-            raise ValueError(f"size must be in (0, inf), got {size!r}")
+        size = check_range("size", size, *CELL_SIZE_RANGE, True, True)
         return cls.from_voxels(np.ones((2, 1, 2), dtype=bool), size, origin)
+
+
+def voxel_mask(name: str, mask) -> np.ndarray:
+    """`mask` as a (X, Y, Z) bool array with at least one True cell, or a ValueError naming it."""
+    array = np.asarray(mask)
+    if array.ndim != 3 or array.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be a 3-D (X, Y, Z) array of bools, got shape "
+                         f"{array.shape} of {array.dtype}")
+    if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
+        raise ValueError(f"{name} must hold only 0/1 or bools")
+    array = array.astype(bool)
+    if not array.any():
+        raise ValueError(f"{name} must have at least one filled cell")
+    if max(array.shape) > 4 * MAX_RESOLUTION:
+        raise ValueError(f"{name} must have at most {4 * MAX_RESOLUTION} cells along each axis, "
+                         f"got shape {array.shape}")
+    return array
+
+
+def _point(name: str, value) -> np.ndarray:
+    """`value` as a finite (3,) point within POSITION_LIMIT, or a ValueError naming it."""
+    try:
+        point = np.array([float(check_range(name, c, -POSITION_LIMIT, POSITION_LIMIT, True, True))
+                          for c in np.asarray(value, dtype=object).reshape(-1)])
+    except ValueError as error:
+        raise ValueError(f"{name} must be three real numbers within +-{POSITION_LIMIT:g} m: "
+                         f"{error}") from None
+    if point.shape != (3,):
+        raise ValueError(f"{name} must be three real numbers (x, y, z), got {value!r}")
+    return point
 
 
 def _index_array(name: str, value, width: int, num_particles: int) -> np.ndarray:

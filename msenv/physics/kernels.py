@@ -21,8 +21,12 @@ particle.
 
 from __future__ import annotations
 
+import contextlib
+import sys
+
 import numpy as np
 from numba import njit, prange, uint64
+from numba.core import event
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 
 # Kernel codes of the integrators, in the order of params.INTEGRATORS.
@@ -47,6 +51,32 @@ C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK = range(5)
 NUM_CONTACT = 5
 
 _JIT = dict(cache=True, error_model="numpy")
+
+COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, about 10 s) ..."
+
+
+class _Announce(event.Listener):
+    """Prints COMPILE_NOTICE when numba starts compiling (not when it loads its disk cache)."""
+
+    announced = False
+
+    def on_start(self, event_):
+        if not _Announce.announced:
+            _Announce.announced = True
+            print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+    def on_end(self, event_):
+        pass
+
+
+@contextlib.contextmanager
+def compile_notice():
+    """Within this block, the first compilation in this process prints one line to stderr."""
+    if _Announce.announced:
+        yield
+        return
+    with event.install_listener("numba:compile", _Announce()):
+        yield
 
 
 class _DistinctArrays(CompilerBase):
@@ -211,9 +241,11 @@ def _forces(x, v, ext, f, mass, k, springs, types, rest, inv_rest, prm, nb, b0, 
                 contact[cfz + b] -= slip * vz
                 contact[cn + b] += normal
             if store_jacobian:
-                pushing = 1.0 if normal > 0.0 else 0.0
-                floor_jac[rx + b] = kf * pushing
-                floor_jac[ry + b] = cf * pushing
+                # Per particle: friction's viscous coefficient on x and z (slip, held over
+                # the substep), and on y whether the floor pushes (its stiffness kf and
+                # damping cf then act on y).
+                floor_jac[rx + b] = slip
+                floor_jac[ry + b] = 1.0 if normal > 0.0 else 0.0
                 floor_jac[rz + b] = slip
 
 
@@ -361,10 +393,13 @@ def _spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, si
 @njit(**_JIT)
 def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb, b0, b1,
                      particles):
-    """out = A p with A = M + h (drag + D + floor damping) + h^2 (K + floor stiffness)."""
+    """out = A p with A = M + h (drag + D + floor damping and friction) + h^2 (K + floor
+    stiffness); floor_jac holds friction's coefficient on x and z, the floor's push on y."""
     m = uint64(b1 - b0)
     o = uint64(b0)
     drag = prm[DRAG]
+    kf = prm[FLOOR_K]
+    cf = prm[FLOOR_C]
     for i in particles:
         rx = _row(3 * i, nb, b0)
         ry = rx + uint64(nb)
@@ -373,8 +408,7 @@ def _system_operator(p, out, mass, k, springs, types, spr, floor_jac, prm, h, nb
             hb = h[o + b]
             diagonal = mass[o + b] + hb * drag
             out[rx + b] = (diagonal + hb * floor_jac[rx + b]) * p[rx + b]
-            out[ry + b] = (diagonal + hb * floor_jac[ry + b]
-                           + hb * hb * floor_jac[rx + b]) * p[ry + b]
+            out[ry + b] = (diagonal + (hb * cf + hb * hb * kf) * floor_jac[ry + b]) * p[ry + b]
             out[rz + b] = (diagonal + hb * floor_jac[rz + b]) * p[rz + b]
     _spring_operator(p, out, k, springs, types, spr, prm[DAMPING], prm[STIFFNESS_DAMPING], h, nb,
                      b0, b1, 1.0)
@@ -400,7 +434,8 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
     """Linearized backward Euler (Baraff & Witkin 1998), solved by matrix-free CG per body.
 
     (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v);  v += dv;  x += h v.
-    The floor's stiffness enters as kf on y (the stiffness is taken for its y coordinate).
+    The floor enters as stiffness kf and damping cf on y where it pushes, friction as the
+    viscous coefficient mu N / sqrt(|v_t|^2 + eps^2) on x and z, taken at the substep's start.
     """
     rows = x.shape[0] // nb
     m = uint64(b1 - b0)
@@ -428,11 +463,11 @@ def _implicit_substep(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, n
         for b in range(m):
             res[base + b] = h[o + b] * f[base + b]
     n = rows // 3
+    kf = prm[FLOOR_K]
     for i in range(n):
-        rx = _row(3 * i, nb, b0)
-        ry = rx + uint64(nb)
+        ry = _row(3 * i + 1, nb, b0)
         for b in range(m):
-            res[ry + b] -= h[o + b] * h[o + b] * floor_jac[rx + b] * v[ry + b]
+            res[ry + b] -= h[o + b] * h[o + b] * kf * floor_jac[ry + b] * v[ry + b]
     # The spring operator with kd = 0 applies h^2 K alone.
     _spring_operator(v, res, k, springs, types, spr, 0.0, 0.0, h, nb, b0, b1, -1.0)
 
@@ -611,6 +646,21 @@ def advance_chunk(x, v, ext, mass, k, springs, types, rest, inv_rest, prm, integ
                     v[base + b] = vback[base + b]
                 if explicit:  # its coming base force, from the restored state
                     _base_forces(x, v, ext, f, mass, prm, nb, o + b, o + b + 1, particles)
+    # A frozen body (unstable before or during this call) took no step, but a state whose
+    # forces are not finite still gives 0 * inf = NaN in its update: put it back, and
+    # clear its contact record, so that nothing non-finite leaves the kernel.
+    frozen = 0
+    for b in range(m):
+        frozen += 1 if scratch[h + b] == 0.0 else 0
+    if frozen > 0:
+        for b in range(m):
+            if scratch[h + b] == 0.0:
+                for r in range(rows):
+                    base = _row(r, nb, b0)
+                    x[base + b] = xback[base + b]
+                    v[base + b] = vback[base + b]
+                for row in range(NUM_CONTACT):
+                    contact[_row(row, nb, b0) + b] = 0.0
     for b in range(m):
         if not unstable[o + b]:
             time[o + b] += substeps * dt

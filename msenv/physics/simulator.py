@@ -5,10 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics import kernels
-from msenv.physics.body import Body, cell_volumes
-from msenv.physics.params import INTEGRATORS, PhysicsParams, check_integer, check_range
+from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
+from msenv.physics.params import (INTEGRATORS, RANGES, PhysicsParams, check_integer,
+                                  check_range)
 
-__all__ = ["Simulator"]
+__all__ = ["Simulator", "MAX_BODIES", "MAX_SUBSTEPS", "STATE_LIMIT"]
+
+MAX_BODIES = 10_000_000
+"""largest batch B of one Simulator"""
+MAX_SUBSTEPS = 1_000_000
+"""most substeps of one `step` call: one call cannot be interrupted, so it is kept to seconds"""
+STATE_LIMIT = POSITION_LIMIT
+"""largest |coordinate| of an assigned position (m) or velocity (m/s)"""
 
 # Bodies per compiled chunk, at most: long inner loops amortize each spring loop's setup (its
 # run-time overlap checks between rows of one array), yet a chunk's rows stay in the core's L2
@@ -46,7 +54,21 @@ class Simulator:
         if not isinstance(params, PhysicsParams):
             raise ValueError(f"params must be a PhysicsParams, got {type(params).__name__}")
         self.body = body
-        self.num_envs = b = check_integer("num_envs", num_envs)
+        self.num_envs = check_integer("num_envs", num_envs, high=MAX_BODIES)
+        self._allocate()
+        self.stiffness_version = 0
+        """counts the calls that set spring constants: a cache of anything derived from them
+        is current while this is unchanged"""
+        self._ext_is_zero = True
+        self._last_substeps = 1
+        self._set_params(params)
+        self.set_mass(params.mass)
+        self.set_stiffness(*params.stiffness)
+        self.reset()
+
+    def _allocate(self) -> None:
+        """Storage, scratch buffers, chunks and the kernel's argument tuples for num_envs bodies."""
+        body, b = self.body, self.num_envs
         n, s = body.num_particles, body.num_springs
         self._springs = np.ascontiguousarray(body.springs, dtype=np.int64)
         self._types = np.ascontiguousarray(body.spring_types, dtype=np.int64)
@@ -54,8 +76,8 @@ class Simulator:
         self._inv_rest = 1.0 / self._rest
         # Storage is (R, P) for P >= B bodies: rows padded so that successive rows do not lie
         # a multiple of 4 KiB apart (that maps the spring loop's two dozen row streams onto
-        # the same L1 cache sets: 10-20 % slower at B = 1024 and 4096). The kernels take the
-        # storage flat with P as the row stride; the (.., B) views below are the bodies.
+        # the same L1 cache sets). The kernels take the storage flat with P as the row
+        # stride; the (.., B) views below are the bodies.
         p = self._stride = _padded(b)
 
         def storage(*rows, fill=0.0, dtype=np.float64):
@@ -70,19 +92,18 @@ class Simulator:
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
         self._store_unstable, self._unstable = storage(fill=False, dtype=np.bool_)
         self._store_time, self._time = storage()
-        self.stiffness_version = 0
-        """counts the calls that set spring constants: a cache of anything derived from them
-        is current while this is unchanged"""
-        self._ext_is_zero = True
+        # Users read the state through these read-only views and write it through the
+        # validated setters (x, v, reset), so that nothing non-finite reaches the kernel.
+        self._x_view = self._x.transpose(2, 0, 1)
+        self._v_view = self._v.transpose(2, 0, 1)
+        self._x_view.flags.writeable = self._v_view.flags.writeable = False
         self._work = np.zeros((kernels.NUM_WORK, n * 3 * p))
         self._spr = np.zeros(4 * s * p)
         self._scratch = np.zeros(kernels.NUM_SCRATCH * p)
-        self._last_substeps = 1
         chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
-        parallel = b >= _PARALLEL_MIN_BODIES
+        self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
-        # and at B = 1024 8 chunks of 128 beat 4 of 256 once the kernel lost its overlap checks
-        # between arrays (measured; 16 were no better).
+        # and 8 smaller chunks beat 4 larger ones at B = 1024 (16 were no better).
         if parallel:
             chunk = min(chunk, max(8, -(-b // (8 * 8)) * 8))
         self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
@@ -99,10 +120,31 @@ class Simulator:
         self._buffer_args = (self._chunks, self._work, self._spr, self._scratch,
                              self._store_contact.reshape(-1), self._store_unstable,
                              self._store_time)
-        self._set_params(params)
-        self.set_mass(params.mass)
-        self.set_stiffness(*params.stiffness)
-        self.reset()
+
+    # ------------------------------------------------------------------- copies and pickles
+    # The state lives in padded storage that the public arrays view; the default copy would
+    # turn those views into arrays of their own, cut off from the storage the kernel steps,
+    # and the compiled entry point cannot be pickled. A copy is rebuilt from what defines it.
+    _STORED = ("_store_x", "_store_v", "_store_ext", "_store_mass", "_store_k",
+               "_store_contact", "_store_unstable", "_store_time")
+
+    def __getstate__(self) -> dict:
+        state = {name: getattr(self, name) for name in self._STORED}
+        state.update(body=self.body, num_envs=self.num_envs, params=self._params,
+                     stiffness_version=self.stiffness_version, ext_is_zero=self._ext_is_zero,
+                     last_substeps=self._last_substeps)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.body = state["body"]
+        self.num_envs = state["num_envs"]
+        self._allocate()
+        for name in self._STORED:
+            getattr(self, name)[...] = state[name]
+        self.stiffness_version = state["stiffness_version"]
+        self._ext_is_zero = state["ext_is_zero"]
+        self._last_substeps = state["last_substeps"]
+        self._set_params(state["params"])
 
     # ----------------------------------------------------------------------------- parameters
     @property
@@ -140,43 +182,53 @@ class Simulator:
         shortest = self._rest.min() if self._rest.size else np.inf
         prm[kernels.MAX_SPEED] = params.max_substep_travel * shortest / params.dt
 
-    def _per_body(self, name: str, value, low: float, low_inclusive: bool) -> np.ndarray:
-        """`value` as a (B,) array, every entry checked against [low, inf) or (low, inf)."""
-        array = np.asarray(value, dtype=np.float64)
+    def _per_body(self, name: str, value) -> np.ndarray:
+        """`value` as a (B,) float array, every entry in PhysicsParams' range for `name`."""
+        low, high, low_inclusive, high_inclusive = RANGES[name]
+        array = real_array(name, value)
         if array.ndim == 0:
-            check_range(name, float(array), low, np.inf, low_inclusive)
+            check_range(name, array[()], low, high, low_inclusive, high_inclusive)
             return np.full(self.num_envs, float(array))
         if array.shape != (self.num_envs,):
             raise ValueError(f"{name} must be a scalar or have shape ({self.num_envs},), "
                              f"got {array.shape}")
-        valid = np.isfinite(array) & ((array >= low) if low_inclusive else (array > low))
+        valid = ((array >= low) if low_inclusive else (array > low)) & (
+            (array <= high) if high_inclusive else (array < high))  # NaN fails both
         if not valid.all():
-            check_range(name, array[~valid][0], low, np.inf, low_inclusive)  # raises, naming it
-        return array
+            check_range(name, array[~valid][0], low, high, low_inclusive, high_inclusive)
+        return array.astype(np.float64, copy=False)
 
     def set_stiffness(self, k_regular=None, k_face=None, k_diagonal=None) -> None:
-        """Set spring constants in N/m by type; each a scalar or (B,); None keeps the current."""
+        """Set spring constants in N/m by type; each a scalar or (B,); None keeps the current.
+
+        Every value is checked before any is set: a call that raises changes nothing.
+        """
+        high = RANGES["k_regular"][1]
         if k_regular is not None and k_face is not None and k_diagonal is not None:
             # All three at once (every env step in stiffness mode): one check for all of them.
-            try:
-                stacked = np.array((k_regular, k_face, k_diagonal), dtype=np.float64)
-            except ValueError:  # ragged shapes: the per-type path below names the culprit
-                stacked = None
-            if (stacked is not None and stacked.shape in ((3,), (3, self.num_envs))
-                    and np.isfinite(stacked).all() and (stacked >= 0.0).all()):
+            stacked = None
+            if all(isinstance(k, (float, int, np.ndarray)) and not isinstance(k, bool)
+                   for k in (k_regular, k_face, k_diagonal)):
+                try:
+                    stacked = np.array((k_regular, k_face, k_diagonal))
+                except ValueError:  # ragged shapes: the per-type path below names the culprit
+                    pass
+            if (stacked is not None and stacked.dtype.kind in "fiu"
+                    and stacked.shape in ((3,), (3, self.num_envs))
+                    and ((stacked >= 0.0) & (stacked <= high)).all()):
                 self._k[:] = stacked.reshape(3, -1)
                 self.stiffness_version += 1
                 return
-        for row, (name, value) in enumerate(
-            [("k_regular", k_regular), ("k_face", k_face), ("k_diagonal", k_diagonal)]
-        ):
-            if value is not None:
-                self._k[row] = self._per_body(name, value, 0.0, True)
+        checked = [(row, self._per_body(name, value)) for row, (name, value) in enumerate(
+            [("k_regular", k_regular), ("k_face", k_face), ("k_diagonal", k_diagonal)])
+            if value is not None]
+        for row, values in checked:
+            self._k[row] = values
         self.stiffness_version += 1
 
     def set_mass(self, mass) -> None:
         """Set the mass of every particle in kg: a scalar, or (B,) for one value per body."""
-        self._mass[:] = self._per_body("mass", mass, 0.0, False)
+        self._mass[:] = self._per_body("mass", mass)
 
     @property
     def stiffness(self) -> np.ndarray:
@@ -191,8 +243,8 @@ class Simulator:
     # ---------------------------------------------------------------------------------- state
     @property
     def x(self) -> np.ndarray:
-        """(B, N, 3) particle positions in m (a writable view)."""
-        return self._x.transpose(2, 0, 1)
+        """(B, N, 3) particle positions in m: a read-only view; assign `sim.x = ...` to set."""
+        return self._x_view
 
     @x.setter
     def x(self, value) -> None:
@@ -200,8 +252,8 @@ class Simulator:
 
     @property
     def v(self) -> np.ndarray:
-        """(B, N, 3) particle velocities in m/s (a writable view)."""
-        return self._v.transpose(2, 0, 1)
+        """(B, N, 3) particle velocities in m/s: a read-only view; assign `sim.v = ...` to set."""
+        return self._v_view
 
     @v.setter
     def v(self, value) -> None:
@@ -218,17 +270,19 @@ class Simulator:
         return self._time.copy()
 
     def _state_array(self, name: str, value, count: int | None = None) -> np.ndarray:
-        """`value` as a finite (count, N, 3) array; an (N, 3) value is repeated for every body."""
+        """`value` as a (count, N, 3) array of finite entries within STATE_LIMIT; an (N, 3)
+        value is repeated for every body."""
         count = self.num_envs if count is None else count
         n = self.body.num_particles
-        array = np.asarray(value, dtype=np.float64)
+        array = real_array(name, value)
         if array.shape == (n, 3):
             array = np.broadcast_to(array, (count, n, 3))
         if array.shape != (count, n, 3):
             raise ValueError(f"{name} must have shape ({count}, {n}, 3) or ({n}, 3), "
                              f"got {array.shape}")
-        if not np.isfinite(array).all():
-            raise ValueError(f"{name} must be finite (no NaN or inf)")
+        if not (np.abs(array) <= STATE_LIMIT).all():  # also false for NaN
+            raise ValueError(f"{name} must be finite, each entry in [-{STATE_LIMIT:g}, "
+                             f"{STATE_LIMIT:g}]")
         return array
 
     def reset(self, indices=None, positions=None, velocities=None) -> None:
@@ -256,8 +310,8 @@ class Simulator:
         every body alike, or (B, 1, 3) for one force per body applied to each of its particles
         (any shape that broadcasts to (B, N, 3)); None for none.
         """
-        if substeps.__class__ is not int or substeps < 1:  # the common case costs one check
-            substeps = check_integer("substeps", substeps)
+        if substeps.__class__ is not int or not 1 <= substeps <= MAX_SUBSTEPS:  # one check
+            substeps = check_integer("substeps", substeps, high=MAX_SUBSTEPS)
         if forces is None:
             if not self._ext_is_zero:
                 self._ext.fill(0.0)
@@ -270,9 +324,13 @@ class Simulator:
 
     def _force_array(self, forces) -> np.ndarray:
         """`forces` checked and arranged as (N or 1, 3, B or 1), broadcastable to the storage."""
-        array = np.asarray(forces, dtype=np.float64)
+        array = real_array("forces", forces)
         shape = (self.num_envs, self.body.num_particles, 3)
         if array.ndim == 2:
+            if shape[0] == shape[1] > 1:
+                raise ValueError(f"forces of shape {array.shape} are ambiguous with B = N = "
+                                 f"{shape[0]}: pass (1, {shape[1]}, 3) for the same force on "
+                                 f"every body or ({shape[0]}, 1, 3) for one force per body")
             array = array[None]
         if (array.ndim != 3 or array.shape[2] != 3 or array.shape[0] not in (1, shape[0])
                 or array.shape[1] not in (1, shape[1])):
@@ -288,7 +346,7 @@ class Simulator:
         # for one small body).
         args = (*self._state_args, self._integrator, substeps, *self._buffer_args)
         if self._entry is None:
-            self._advance(*args)
+            compiled_call(self._advance, *args)
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1
                            else self._advance)
@@ -310,15 +368,15 @@ class Simulator:
             out = np.empty((self.num_envs, width))
         elif out.ndim != 2 or out.shape[0] != self.num_envs or out.shape[1] < width:
             raise ValueError(f"out must have shape ({self.num_envs}, >= {width}), got {out.shape}")
-        self._relative_state(self._flat_x, self._flat_v, self._stride, self._chunks, out,
-                             float(limit))
+        compiled_call(self._relative_state, self._flat_x, self._flat_v, self._stride,
+                      self._chunks, out, float(limit))
         return out
 
     def centroid(self, particles=None) -> np.ndarray:
         """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
         if particles is None:  # every env step asks for this: one compiled pass
             out = np.empty((3, self.num_envs))
-            kernels.centroid(self._flat_x, self._stride, self._chunks, out)
+            compiled_call(kernels.centroid, self._flat_x, self._stride, self._chunks, out)
             return out.T
         x = self._x[particles]
         return np.add.reduce(x, axis=0).T * (1.0 / x.shape[0])  # mean, without its overhead
@@ -327,7 +385,7 @@ class Simulator:
         """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
         if particles is None:
             out = np.empty((3, self.num_envs))
-            kernels.centroid(self._flat_v, self._stride, self._chunks, out)
+            compiled_call(kernels.centroid, self._flat_v, self._stride, self._chunks, out)
             return out.T
         v = self._v[particles]
         return np.add.reduce(v, axis=0).T * (1.0 / v.shape[0])
@@ -383,3 +441,20 @@ class Simulator:
     def energy(self) -> np.ndarray:
         """(B,) total mechanical energy in J: kinetic + gravitational + spring + floor."""
         return self.kinetic_energy() + self.potential_energy()
+
+
+def compiled_call(dispatcher, *args):
+    """dispatcher(*args); its first call in a process, which may compile, says so once."""
+    if dispatcher.overloads:
+        return dispatcher(*args)
+    with kernels.compile_notice():
+        return dispatcher(*args)
+
+
+def real_array(name: str, value) -> np.ndarray:
+    """`value` as a numpy array of real numbers (ints or floats), or a ValueError naming it:
+    strings, bytes, bools, complex numbers and objects are not taken for numbers."""
+    array = value if isinstance(value, np.ndarray) else np.asarray(value)
+    if array.dtype.kind not in "fiu":
+        raise ValueError(f"{name} must be real numbers, got an array of {array.dtype}")
+    return array

@@ -110,3 +110,32 @@ def test_bad_bodies_are_rejected(kwargs, match):
 def test_bad_shapes_are_rejected(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: Body.cube(size="1"), r"size must be a real number"),
+        (lambda: Body.cube(size=None), r"size must be a real number"),
+        (lambda: Body.cube(size=[1.0]), r"size must be a real number"),
+        (lambda: Body.cube(size=1 + 0j), r"size must be a real number"),
+        (lambda: Body.cube(size=True), r"size must be a real number"),
+        (lambda: Body.cube(size=1e-300), r"size must be in \[0.0001, 10000\]"),
+        (lambda: Body.cube(size=1e200), r"size must be in \[0.0001, 10000\]"),
+        (lambda: Body.cube(resolution=1e300), r"resolution must be an integer in \[1, 64\]"),
+        (lambda: Body.four_cubes(size=1e110), r"size must be in"),
+        (lambda: Body.cube(origin=(0.0, np.nan, 0.0)), r"origin"),
+        (lambda: Body.cube(origin=(0.0, 1.0)), r"origin"),
+        (lambda: Body.from_voxels(np.ones((1, 1, 1)), cell_size=1e-9), r"cell_size must be in"),
+        (lambda: Body.from_voxels(np.full((1, 1, 1), "x")), r"mask must be"),
+    ],
+)
+def test_sizes_and_origins_are_real_numbers_in_range(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_numpy_scalars_are_accepted_as_sizes():
+    body = Body.cube(size=np.float32(2.0), resolution=np.int64(2))
+    assert body.num_particles == 27
+    assert body.positions.max() == 2.0

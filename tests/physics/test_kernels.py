@@ -36,3 +36,26 @@ def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
     for function in (kernels.advance_chunk, kernels._explicit_substep, kernels._relative_rows,
                      kernels.centroid):
         assert function._compiler.pipeline_class is _DistinctArrays
+
+
+def _force_storage(sim, particle, value):
+    """Write `value` into a particle's y coordinate behind the setters' checks, as a kernel
+    bug or a future input path might."""
+    sim._x[particle, 1, 0] = value
+
+
+def test_a_frozen_body_whose_forces_are_not_finite_stays_finite():
+    # At y = 1e300 the spring lengths overflow: the forces are inf and NaN. The body is
+    # flagged, put back and frozen; its frozen update (0 x inf) must not leak NaN.
+    from msenv.physics import Body, PhysicsParams, Simulator
+
+    for integrator in ("euler", "semi-implicit", "rk4", "implicit"):
+        sim = Simulator(Body.cube(), PhysicsParams(integrator=integrator), num_envs=2)
+        _force_storage(sim, 3, 1e300)
+        for _ in range(3):
+            sim.step(5)
+            assert sim.unstable.tolist() == [True, False], integrator
+            assert np.isfinite(sim.x).all() and np.isfinite(sim.v).all(), integrator
+            assert np.isfinite(sim.contact_force()).all(), integrator
+            assert np.isfinite(sim.peak_contact_force()).all(), integrator
+        assert sim.x[0, 3, 1] == 1e300  # put back exactly where it was

@@ -104,10 +104,16 @@ def test_stiffness_version_counts_changes():
     assert sim.stiffness_version == before + 3
 
 
-def test_state_views_write_through():
+def test_state_is_read_through_views_and_written_through_the_setters():
     sim = Simulator(Body.cube(), num_envs=3)
-    sim.x[1, :, 1] += 2.0
+    view = sim.x
+    with pytest.raises(ValueError, match="read-only"):
+        view[1, :, 1] += 2.0  # a write that bypassed the setter's checks
+    x = sim.x.copy()
+    x[1, :, 1] += 2.0
+    sim.x = x
     assert sim.centroid()[1, 1] == pytest.approx(2.5)
+    assert view[1, 0, 1] == 2.0  # the view follows the state
     sim.v = np.ones((8, 3))
     assert sim.centroid_velocity().tolist() == [[1.0, 1.0, 1.0]] * 3
 
@@ -148,8 +154,8 @@ def test_update_params_changes_the_simulation():
         (lambda sim: sim.step(forces=np.full((8, 3), np.nan)), "forces must be finite"),
         (lambda sim: sim.step(forces=np.full((8, 3), np.inf)), "forces must be finite"),
         (lambda sim: sim.step(substeps=0), "substeps"),
-        (lambda sim: sim.set_mass(0.0), r"mass must be in \(0"),
-        (lambda sim: sim.set_mass([1.0, -1.0]), r"mass must be in \(0"),
+        (lambda sim: sim.set_mass(0.0), r"mass must be in \[1e-06, 1e\+06\]"),
+        (lambda sim: sim.set_mass([1.0, -1.0]), r"mass must be in \[1e-06"),
         (lambda sim: sim.set_stiffness(k_face=-1.0), r"k_face must be in \[0"),
         (lambda sim: sim.set_stiffness(k_regular=[1.0, 2.0, 3.0]), r"k_regular must be .* \(2,\)"),
         (lambda sim: sim.update_params(dt=0.0), "dt"),
@@ -172,7 +178,152 @@ def test_bad_construction_raises():
 
 def test_blow_up_from_a_huge_velocity_is_flagged():
     sim = perturbed_cube(PhysicsParams(), num_envs=2)
-    sim.v[0, 0] = [0.0, 1e6, 0.0]
+    v = sim.v.copy()
+    v[0, 0] = [0.0, 1e6, 0.0]
+    sim.v = v
     sim.step(10)
     np.testing.assert_array_equal(sim.unstable, [True, False])
     assert np.isfinite(sim.x).all()
+
+
+def _copy(how, obj):
+    import copy
+    import pickle
+
+    import cloudpickle
+
+    if how == "deepcopy":
+        return copy.deepcopy(obj)
+    if how == "pickle":
+        return pickle.loads(pickle.dumps(obj))
+    return cloudpickle.loads(cloudpickle.dumps(obj))
+
+
+COPIES = ["deepcopy", "pickle", "cloudpickle"]
+
+
+def _drive(sim, rng, steps):
+    """Steps with random per-body forces, stiffness and mass changes, a reset of body 1, and a
+    forced blow-up of body 2; returns every state along the way."""
+    record = []
+    for step in range(steps):
+        sim.set_stiffness(rng.uniform(100.0, 3000.0, sim.num_envs), k_face=None, k_diagonal=None)
+        if step == 3:
+            sim.set_mass(rng.uniform(0.5, 2.0, sim.num_envs))
+        if step == 5:
+            sim.reset(indices=[1])
+        if step == 7:
+            v = sim.v.copy()
+            v[2, 0] = [0.0, 1e6, 0.0]
+            sim.v = v
+        sim.step(4, forces=rng.normal(0.0, 5.0, (sim.num_envs, 8, 3)))
+        record.append((sim.x.copy(), sim.v.copy(), sim.unstable, sim.time, sim.contact_force(),
+                       sim.energy()))
+    return record
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("how", COPIES)
+def test_a_copy_continues_exactly_as_the_original(how, integrator):
+    sim = perturbed_cube(PhysicsParams(integrator=integrator), num_envs=3, height=0.2)
+    sim.step(7, forces=np.ones((3, 1, 3)))  # mid-episode, after the kernel was entered
+    copied = _copy(how, sim)
+    original = _drive(sim, np.random.default_rng(1), 10)
+    again = _drive(copied, np.random.default_rng(1), 10)
+    assert original[-1][2].tolist() == [False, False, True]  # the blow-up was caught
+    for a, b in zip(original, again):
+        for left, right in zip(a, b):
+            np.testing.assert_array_equal(left, right)
+
+
+@pytest.mark.parametrize("how", COPIES)
+def test_a_copy_is_independent_of_the_original(how):
+    sim = perturbed_cube(PhysicsParams(), num_envs=2)
+    copied = _copy(how, sim)
+    before = sim.x.copy()
+    copied.step(10, forces=np.ones((2, 8, 3)))
+    copied.set_stiffness(10.0, 10.0, 10.0)
+    np.testing.assert_array_equal(sim.x, before)
+    assert sim.stiffness[0, 0] == 2000.0
+    assert copied.time[0] > 0.0 and sim.time[0] == 0.0
+
+
+def test_a_failed_set_stiffness_changes_nothing():
+    sim = Simulator(Body.cube(), num_envs=2)
+    version = sim.stiffness_version
+    for call in (lambda: sim.set_stiffness(k_regular=5.0, k_face=-1.0),
+                 lambda: sim.set_stiffness(k_regular=5.0, k_face=1.0, k_diagonal=np.nan),
+                 lambda: sim.set_stiffness(k_regular=[5.0, 6.0], k_diagonal="7")):
+        with pytest.raises(ValueError):
+            call()
+    assert sim.stiffness.tolist() == [[2000.0] * 3] * 2
+    assert sim.stiffness_version == version
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda sim: sim.step(substeps=10**12), r"substeps must be an integer in \[1, 1000000\]"),
+        (lambda sim: sim.step(substeps=1e300), r"substeps must be an integer"),
+        (lambda sim: sim.step(substeps=2**63), r"substeps must be an integer"),
+        (lambda sim: sim.step(substeps=True), r"substeps must be an integer"),
+        (lambda sim: sim.step(forces=np.ones((8, 3), dtype=complex)), r"forces must be real"),
+        (lambda sim: sim.step(forces=[["1", "2", "3"]] * 8), r"forces must be real"),
+        (lambda sim: sim.set_mass("5"), r"mass must be real numbers"),
+        (lambda sim: sim.set_mass(True), r"mass must be real numbers"),
+        (lambda sim: sim.set_mass(1e-310), r"mass must be in"),
+        (lambda sim: sim.set_stiffness(k_face=1e300), r"k_face must be in \[0, 1e\+09\]"),
+        (lambda sim: setattr(sim, "x", np.full((8, 3), 1e300)), r"x must be finite, each entry"),
+        (lambda sim: setattr(sim, "v", np.full((8, 3), np.inf)), r"v must be finite"),
+        (lambda sim: sim.reset(positions=np.full((8, 3), np.nan)), r"positions must be finite"),
+    ],
+)
+def test_out_of_range_input_is_rejected_naming_it(call, match):
+    sim = Simulator(Body.cube(), num_envs=2)
+    before = sim.x.copy()
+    with pytest.raises(ValueError, match=match):
+        call(sim)
+    np.testing.assert_array_equal(sim.x, before)
+
+
+def test_forces_of_ambiguous_shape_are_rejected_when_b_equals_n():
+    sim = Simulator(Body.cube(), num_envs=8)  # B = N = 8: (8, 3) could be per body or particle
+    with pytest.raises(ValueError, match=r"forces of shape \(8, 3\) are ambiguous"):
+        sim.step(forces=np.ones((8, 3)))
+    sim.step(forces=np.ones((1, 8, 3)))  # the unambiguous spellings work
+    sim.step(forces=np.ones((8, 1, 3)))
+    Simulator(Body.cube(), num_envs=3).step(forces=np.ones((8, 3)))  # (N, 3) where B != N
+
+
+@pytest.mark.parametrize("num_envs, match", [(1e300, r"num_envs must be an integer in \[1, "),
+                                              (10**8, r"num_envs must be an integer in \[1, "),
+                                              ("4", "num_envs"), (True, "num_envs")])
+def test_num_envs_out_of_range_names_the_argument(num_envs, match):
+    with pytest.raises(ValueError, match=match):
+        Simulator(Body.cube(), num_envs=num_envs)
+
+
+def test_numpy_integers_are_taken_for_ints():
+    sim = Simulator(Body.cube(), num_envs=np.int64(2))
+    sim.step(substeps=np.int32(3))
+    np.testing.assert_allclose(sim.time, 3e-3)
+
+
+def test_the_first_compilation_in_a_process_says_so(tmp_path):
+    import subprocess
+    import sys
+
+    from msenv.physics.kernels import COMPILE_NOTICE
+
+    # A fresh numba cache directory: the kernels compile instead of loading from disk.
+    script = ("from msenv.physics import Body, Simulator\n"
+              "sim = Simulator(Body.cube())\nsim.step(1)\nsim.step(1)\nsim.centroid()\n")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         env={**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)},
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr.count(COMPILE_NOTICE) == 1, run.stderr
+    warm = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          env={**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)},
+                          timeout=300)
+    assert COMPILE_NOTICE not in warm.stderr  # loaded from the cache: nothing to say
