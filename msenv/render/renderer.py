@@ -48,7 +48,8 @@ _QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 def canvas_rgb(canvas) -> np.ndarray:
     """The (H, W, 3) uint8 image of a drawn Agg canvas (a copy)."""
     rgba = np.asarray(canvas.buffer_rgba())
-    # Three plane copies stacked: 4x faster than copying the strided rgba[..., :3] view.
+    # Copied plane by plane and stacked: a copy of the strided rgba[..., :3] view goes pixel by
+    # pixel, and reading the frame back is a large part of drawing it.
     return np.stack([rgba[..., 0], rgba[..., 1], rgba[..., 2]], axis=-1)
 
 
