@@ -2,18 +2,24 @@
 
 The scene is projected by a small perspective camera written with numpy and drawn as a handful of
 2-D collections placed in pixel coordinates (no Axes, no mplot3d), whose data is replaced every
-frame: the floor, its grid, the body's shadow, the shaded faces, the springs and the masses.
+frame: the floor, its grid, the body's shadow, the shaded faces, the springs and the masses, and
+(when a task has one) a dashed outline of the target height.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import CircleCollection, LineCollection, PolyCollection
+from matplotlib.collections import (CircleCollection, LineCollection, PathCollection,
+                                    PolyCollection)
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from matplotlib.path import Path
+from matplotlib.textpath import TextPath
 from matplotlib.transforms import IdentityTransform
 
 from msenv.physics import Body
@@ -32,15 +38,20 @@ GRID = to_rgb("#b3ad9f")
 SHADOW = to_rgb("#9d978a")
 FACE = to_rgb("#e5813a")
 MASS = to_rgb("#1d2330")
+TARGET = to_rgb("#b0259f")
+"""the target-height outline and its label: a magenta found nowhere else in the scene"""
 # Indexed by SpringType: REGULAR, FACE, DIAGONAL.
 SPRING_TYPE_COLORS = np.array([to_rgb("#1f4e9c"), to_rgb("#2a9d5c"), to_rgb("#c0392b")])
 
 _NEAR = 0.05  # m: the camera's near plane; floor geometry closer than this is clipped away
-_FLOOR_EXTENT = 40.0  # m: half-width of the floor square around the camera's target
-_GRID_EXTENT = 6.0  # m: half-width of the drawn grid around the target
+_FLOOR_EXTENT = 40.0  # m: half-width of the floor square around the camera's look-at point
+_GRID_EXTENT = 6.0  # m: half-width of the drawn grid around the look-at point
 _GRID_SPACING = 0.5  # m
 _STRAIN_LEVELS = 8  # strain colours per sign: strains are binned so that each bin is one path
 _FIT_MARGIN = 1.15  # the body's bounding sphere fills at most 1 / margin of the field of view
+_TARGET_MARGIN = 0.25  # the target outline reaches this fraction of the footprint's size past it
+_TARGET_LABEL_GAP = 4.0  # pixels between the target outline and its label
+_TARGET_LABEL_SIZE = 11.0  # pixels: the label's font size (8 points at the figure's 100 dpi)
 # The four edges and two diagonals of a quad face, as corner pairs.
 _QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
@@ -76,23 +87,25 @@ class Renderer:
         show_springs_on_shaded: in the shaded view, draw the springs and masses of the visible
             faces on top of them.
         strain_range: strain drawn at full colour in the "strain" colouring.
-        azimuth, elevation: camera direction from its target in degrees (elevation above the floor).
-        distance: nominal camera distance from its target in m; it backs off when the body would
-            leave the view.
+        azimuth, elevation: camera direction from its look-at point in degrees (elevation above
+            the floor).
+        distance: nominal camera distance from its look-at point in m; it backs off when the
+            body (or the target outline) would leave the view.
         fov: vertical field of view in degrees.
-        target_height: height in m the camera looks at; it follows the body's centroid in x and z
+        look_height: height in m the camera looks at; it follows the body's centroid in x and z
             only, so a falling body moves down the image.
         light: (3,) direction towards the light (normalized here).
         ambient, diffuse: Lambertian shading, intensity = ambient + diffuse * max(0, n . light).
 
-    Identical positions give identical frames: the camera is a function of the positions alone.
+    Identical positions (and target heights) give identical frames: the camera is a function of
+    them alone.
     """
 
     def __init__(self, body: Body | None, width: int = 480, height: int = 480,
                  style: str = "springs", spring_colors: str = "type", mass_size: float = 6.0,
                  spring_width: float = 1.5, show_springs_on_shaded: bool = True,
                  strain_range: float = 0.2, azimuth: float = 35.0, elevation: float = 22.0,
-                 distance: float = 4.5, fov: float = 45.0, target_height: float = 0.6,
+                 distance: float = 4.5, fov: float = 45.0, look_height: float = 0.6,
                  light=(0.6, 1.0, 0.8), ambient: float = 0.45, diffuse: float = 0.6):
         self.width = check_integer("width", width, 16)
         self.height = check_integer("height", height, 16)
@@ -112,7 +125,7 @@ class Renderer:
         self._view_direction = np.array([math.cos(elevation) * math.sin(azimuth),
                                          math.sin(elevation),
                                          math.cos(elevation) * math.cos(azimuth)])
-        self.target_height = float(target_height)
+        self.look_height = float(look_height)
         light = np.asarray(light, dtype=np.float64)
         if light.shape != (3,) or light[1] <= 0:
             raise ValueError(f"light must be a (3,) direction pointing up (y > 0), got {light!r}")
@@ -134,8 +147,18 @@ class Renderer:
         self._springs = LineCollection([], zorder=4, **pixels)
         self._masses = CircleCollection([], facecolors=[MASS], edgecolors="none", zorder=5,
                                         offsets=np.zeros((0, 2)), offset_transform=IdentityTransform())
+        # The target outline's edges behind the body are drawn under it, the others over it.
+        target_line = dict(colors=[TARGET], linewidths=1.5, linestyles="--", visible=False)
+        self._target_behind = LineCollection([], zorder=2.5, **target_line, **pixels)
+        self._target_before = LineCollection([], zorder=6, **target_line, **pixels)
+        # The label is a filled text outline, not a Text: laying out and rasterizing glyphs
+        # would cost more than the rest of the frame.
+        self._target_label = PathCollection([], facecolors=[TARGET], edgecolors="none", zorder=6,
+                                            visible=False, offsets=np.zeros((1, 2)),
+                                            offset_transform=IdentityTransform(), **pixels)
         for artist in (self._floor, self._grid, self._shadow, self._faces, self._springs,
-                       self._masses):
+                       self._masses, self._target_behind, self._target_before,
+                       self._target_label):
             self.figure.add_artist(artist)
         self.canvas.draw()
         if self.canvas.get_width_height() != (self.width, self.height):
@@ -196,26 +219,51 @@ class Renderer:
             dtype=np.int64).reshape(-1, 6)
 
     # -------------------------------------------------------------------------------- camera
-    def camera(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Eye (3,) and target (3,) in m, and the (3, 3) camera basis (rows: right, up, forward).
+    def camera(self, positions: np.ndarray, target_height: float | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eye (3,) and look-at point (3,) in m, and the (3, 3) camera basis (rows: right, up,
+        forward).
 
         positions: (N, 3) in m; the camera looks at them from the configured direction, backing
-        off from the nominal distance until their bounding sphere fits in the view.
+        off from the nominal distance until their bounding sphere fits in the view, and the
+        outline of `target_height` (m) too when one is given.
         """
         if len(positions):
             centroid = positions.mean(axis=0)
-            target = np.array([centroid[0], self.target_height, centroid[2]])
-            radius = np.sqrt(((positions - target) ** 2).sum(axis=1)).max()
+            look_at = np.array([centroid[0], self.look_height, centroid[2]])
         else:
-            target = np.array([0.0, self.target_height, 0.0])
-            radius = 0.0
+            look_at = np.array([0.0, self.look_height, 0.0])
+        points = positions
+        if target_height is not None:
+            points = np.concatenate([positions, self.target_outline(positions, target_height)])
+        radius = np.sqrt(((points - look_at) ** 2).sum(axis=1)).max() if len(points) else 0.0
         distance = max(self.distance, _FIT_MARGIN * radius / self._fit_sin)
-        eye = target + distance * self._view_direction
+        eye = look_at + distance * self._view_direction
         forward = -self._view_direction
         right = np.cross(forward, (0.0, 1.0, 0.0))
         right /= np.linalg.norm(right)
         up = np.cross(right, forward)
-        return eye, target, np.stack([right, up, forward])
+        return eye, look_at, np.stack([right, up, forward])
+
+    @staticmethod
+    def target_outline(positions: np.ndarray, target_height: float) -> np.ndarray:
+        """(4, 3) corners in m of the square drawn at y = `target_height` around the footprint.
+
+        positions: (N, 3) in m. The square is centred on the bounding box of the positions seen
+        from above and reaches past its longer side by _TARGET_MARGIN of it on every side (a
+        1 m square around the origin when there are no positions).
+        """
+        if len(positions):
+            low, high = positions[:, [0, 2]].min(axis=0), positions[:, [0, 2]].max(axis=0)
+            centre, size = 0.5 * (low + high), (high - low).max()
+        else:
+            centre, size = np.zeros(2), 1.0
+        half = (0.5 + _TARGET_MARGIN) * size
+        signs = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+        corners = np.empty((4, 3))
+        corners[:, [0, 2]] = centre + half * signs
+        corners[:, 1] = target_height
+        return corners
 
     def _to_camera(self, points: np.ndarray) -> np.ndarray:
         """(..., 3) world points in m -> (..., 3) camera coordinates (right, up, depth) in m."""
@@ -228,9 +276,9 @@ class Renderer:
         return camera_points[..., :2] * (focal / depth) + (0.5 * self.width, 0.5 * self.height)
 
     # --------------------------------------------------------------------------------- floor
-    def _draw_floor(self, target: np.ndarray) -> None:
-        """Floor square and grid around `target` (3,), clipped to the near plane."""
-        cx, cz = target[0], target[2]
+    def _draw_floor(self, look_at: np.ndarray) -> None:
+        """Floor square and grid around `look_at` (3,), clipped to the near plane."""
+        cx, cz = look_at[0], look_at[2]
         e = _FLOOR_EXTENT
         square = np.array([[cx - e, 0, cz - e], [cx + e, 0, cz - e],
                            [cx + e, 0, cz + e], [cx - e, 0, cz + e]])
@@ -253,11 +301,14 @@ class Renderer:
         self._grid.set_segments([_broken_polyline(segments)])
 
     # -------------------------------------------------------------------------------- render
-    def render(self, positions=None, strain=None) -> np.ndarray:
+    def render(self, positions=None, strain=None, *, target_height=None) -> np.ndarray:
         """An (H, W, 3) uint8 frame of the body at `positions` (N, 3) in m; reads, never writes.
 
         strain: (S,) spring strains for the "strain" colouring; computed from `positions` when
         None. With no body set, `positions` must be None or empty and the empty floor is drawn.
+        target_height: a task's target height in m (HoldHeight's, for the centroid), drawn as a
+        dashed square at that height around the body's footprint (`target_outline`), labelled
+        "target"; None draws none.
         """
         body = self.body
         count = 0 if body is None else body.num_particles
@@ -267,8 +318,13 @@ class Renderer:
             raise ValueError(f"positions must have shape ({count}, 3), got {positions.shape}")
         if not np.isfinite(positions).all():
             raise ValueError("positions must be finite")
-        self._eye, target, self._basis = self.camera(positions)
-        self._draw_floor(target)
+        if target_height is not None:
+            target_height = float(target_height)
+            if not math.isfinite(target_height):
+                raise ValueError(f"target_height must be finite or None, got {target_height!r}")
+        self._eye, look_at, self._basis = self.camera(positions, target_height)
+        self._draw_floor(look_at)
+        self._draw_target(positions, target_height)
         if count:
             self._draw_body(body, positions, strain)
         else:
@@ -278,6 +334,41 @@ class Renderer:
             self._masses.set_offsets(np.zeros((0, 2)))
         self.canvas.draw()
         return canvas_rgb(self.canvas)
+
+    def _draw_target(self, positions: np.ndarray, target_height: float | None) -> None:
+        """The dashed target outline for `positions` (N, 3) in m and its label, or none."""
+        shown = target_height is not None
+        for artist in (self._target_behind, self._target_before, self._target_label):
+            artist.set_visible(shown)
+        if not shown:
+            return
+        corners = self._to_camera(self.target_outline(positions, target_height))  # (4, 3)
+        edges = _clip_segments(np.stack([corners, np.roll(corners, -1, axis=0)], axis=1))
+        # An edge whose middle is farther than the footprint's centre passes behind the body.
+        behind = edges[:, :, 2].mean(axis=1) > corners[:, 2].mean()
+        pixels = self._to_pixels(edges)  # (K, 2, 2)
+        self._target_behind.set_segments(pixels[behind])
+        self._target_before.set_segments(pixels[~behind])
+        if not len(pixels):
+            self._target_label.set_visible(False)
+            return
+        # Beside the outline's rightmost corner, else beside its leftmost one, else (a small
+        # frame) above its highest corner, kept inside the frame.
+        path = _label_path(f"target {target_height:.2f} m")
+        label_width = path.vertices[:, 0].max()
+        ends = pixels.reshape(-1, 2)
+        right, left = ends[np.argmax(ends[:, 0])], ends[np.argmin(ends[:, 0])]
+        if right[0] + _TARGET_LABEL_GAP + label_width < self.width:
+            anchor = right + (_TARGET_LABEL_GAP, 0.0)
+        elif left[0] - _TARGET_LABEL_GAP - label_width > 0:
+            anchor = left - (_TARGET_LABEL_GAP + label_width, 0.0)
+        else:
+            top = ends[np.argmax(ends[:, 1])]
+            anchor = np.array([min(max(top[0] - 0.5 * label_width, 0.0), self.width - label_width),
+                               min(top[1] + _TARGET_LABEL_GAP + 0.5 * _TARGET_LABEL_SIZE,
+                                   self.height - 0.5 * _TARGET_LABEL_SIZE)])
+        self._target_label.set_paths([path])
+        self._target_label.set_offsets(anchor[None])
 
     def _draw_body(self, body: Body, positions: np.ndarray, strain) -> None:
         """Update the shadow, face, spring and mass collections for `positions` (N, 3) in m."""
@@ -339,6 +430,14 @@ class Renderer:
         scale = self.distance / np.maximum(depth[masses], _NEAR)
         self._masses.set_offsets(pixels[masses])
         self._masses.set_sizes((self._mass_size * np.minimum(scale, 4.0)) ** 2)
+
+
+@functools.lru_cache(maxsize=64)
+def _label_path(text: str) -> Path:
+    """The outline of `text` in pixels, starting at x = 0 and centred on y = 0."""
+    path = TextPath((0.0, 0.0), text, size=_TARGET_LABEL_SIZE, prop=FontProperties())
+    extents = path.get_extents()
+    return Path(path.vertices - (extents.x0, 0.5 * (extents.y0 + extents.y1)), path.codes)
 
 
 def _strain_colors(relative: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ from PIL import Image
 
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.render import Renderer, tile_frames, write_gif
-from msenv.render.renderer import FLOOR, GRID, SHADOW, SKY
+from msenv.render.renderer import FLOOR, GRID, SHADOW, SKY, TARGET
 
 SIZE = 160  # small frames keep the tests fast; the geometry does not depend on the size
 
@@ -90,6 +90,59 @@ def test_empty_scene_renders_the_floor():
 def test_wrong_positions_shape_is_an_error(falling_cube):
     with pytest.raises(ValueError, match="positions must have shape"):
         Renderer(falling_cube.body, width=SIZE, height=SIZE).render(np.zeros((3, 3)))
+
+
+def target_pixels(frame, tolerance=50):
+    """(rows, columns) of the pixels drawn in the target colour (no other scene colour is near)."""
+    distance = np.abs(frame.astype(float) - 255 * np.array(TARGET)).max(axis=-1)
+    return np.nonzero(distance < tolerance)
+
+
+def projected(renderer, positions, points, target_height):
+    """(K, 2) (row, column) pixels of world points (K, 3) in m, by the documented pinhole camera."""
+    eye, _, basis = renderer.camera(positions, target_height)
+    camera_points = (points - eye) @ basis.T
+    focal = 0.5 * renderer.height / np.tan(np.radians(45.0) / 2)  # the default fov
+    x, y = (camera_points[:, :2] * focal / camera_points[:, 2:3]).T
+    return np.stack([0.5 * renderer.height - y, 0.5 * renderer.width + x], axis=1)
+
+
+@pytest.mark.parametrize("style", ["springs", "shaded"])
+def test_target_height_is_drawn_where_the_camera_sees_that_height(style):
+    body = Body.cube().translated((-0.5, 0.0, -0.5))  # on the floor
+    renderer = Renderer(body, width=240, height=240, style=style)
+    assert len(target_pixels(renderer.render(body.positions))[0]) == 0
+    rows_by_height = []
+    for height in (0.5, 1.4):
+        rows, _ = target_pixels(renderer.render(body.positions, target_height=height))
+        assert len(rows) > 40
+        corners = projected(renderer, body.positions,
+                            renderer.target_outline(body.positions, height), height)
+        # The outline, and its label (beside it, or just above it), lie in its rows.
+        assert corners[:, 0].min() - 20 <= rows.min() and rows.max() <= corners[:, 0].max() + 8
+        rows_by_height.append(rows.mean())
+    assert rows_by_height[1] < rows_by_height[0]  # a higher target is drawn higher up
+
+
+def test_target_outline_surrounds_the_footprint_at_the_target_height():
+    body = Body.cube().translated((1.0, 0.3, -2.0))
+    corners = Renderer.target_outline(body.positions, 1.7)
+    np.testing.assert_allclose(corners[:, 1], 1.7)
+    low, high = corners[:, [0, 2]].min(axis=0), corners[:, [0, 2]].max(axis=0)
+    assert (low < [1.0, -2.0]).all() and (high > [2.0, -1.0]).all()
+    np.testing.assert_allclose(0.5 * (low + high), [1.5, -1.5])
+
+
+def test_a_high_target_stays_in_view():
+    body = Body.cube().translated((-0.5, 0.0, -0.5))
+    renderer = Renderer(body, width=SIZE, height=SIZE)
+    assert len(target_pixels(renderer.render(body.positions, target_height=4.0))[0]) > 20
+
+
+def test_target_height_must_be_finite(falling_cube):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE)
+    with pytest.raises(ValueError, match="target_height must be finite"):
+        renderer.render(falling_cube.x[0], target_height=float("nan"))
 
 
 def test_tile_frames_lays_frames_out_in_a_grid():
