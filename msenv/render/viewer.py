@@ -12,6 +12,8 @@ call them, so tests drive the viewer headless with the Agg backend.
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +21,8 @@ import numpy as np
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.render.renderer import STYLES, Renderer
 
-__all__ = ["Viewer", "HumanWindow", "combine_bodies", "main", "TIME_STEP_FACTOR", "SIZE_FACTOR"]
+__all__ = ["Viewer", "HumanWindow", "combine_bodies", "main", "window_problem",
+           "TIME_STEP_FACTOR", "SIZE_FACTOR"]
 
 TIME_STEP_FACTOR = 2.0
 """the time-step buttons multiply or divide dt by this"""
@@ -68,6 +71,56 @@ def instructions() -> str:
         lines.append(f"{label}: {' or '.join(keys)} - {description}")
     lines += ["", "Sliders: particle mass, the three spring constants (log scale), spring",
               "damping and drag; they apply at once to every body in the scene."]
+    return "\n".join(lines)
+
+
+def window_problem() -> str | None:
+    """None when pyplot can open an interactive window here; else what is missing and what to do.
+
+    Creates (and closes) one pyplot figure, which picks pyplot's backend as a later window would.
+    """
+    import matplotlib
+
+    requested = os.environ.get("MPLBACKEND")
+    try:
+        import matplotlib.pyplot as plt
+
+        figure = plt.figure()
+    except Exception as error:  # noqa: BLE001 - each GUI toolkit fails in its own way
+        problem = f"matplotlib could not open a window ({type(error).__name__}: {error})."
+    else:
+        interactive = figure.canvas.required_interactive_framework is not None
+        plt.close(figure)
+        if interactive:
+            return None
+        backend = matplotlib.get_backend()
+        problem = f"matplotlib's backend is {backend!r}, which draws off-screen only"
+        if requested and requested.lower() != backend.lower():
+            problem += f" (MPLBACKEND={requested} could not be used here)"
+        elif requested:
+            problem += f" (set by MPLBACKEND={requested})"
+        problem += "."
+    lines = [f"msenv-view: cannot open the viewer window: {problem}"]
+    displays = [name for name in ("DISPLAY", "WAYLAND_DISPLAY") if os.environ.get(name)]
+    if sys.platform not in ("darwin", "win32"):
+        if displays:
+            found = ", ".join(f"{name}={os.environ[name]}" for name in displays)
+            lines.append(f"Missing: a display matplotlib can reach ({found} is set), or a GUI "
+                         "toolkit for an interactive backend (tkinter, PyQt6 / PySide6, GTK, wx).")
+        else:
+            lines.append("Missing: a display (DISPLAY and WAYLAND_DISPLAY are unset), so "
+                         "matplotlib has no interactive backend to use.")
+    else:
+        lines.append("Missing: an interactive matplotlib backend (a GUI toolkit such as tkinter "
+                     "or PyQt6 / PySide6).")
+    lines += [
+        "To get a window: run msenv-view in a desktop session, over ssh -X, or under a virtual "
+        "display (xvfb-run msenv-view),",
+        "with an interactive backend whose toolkit is installed, e.g. MPLBACKEND=TkAgg "
+        "(tkinter) or MPLBACKEND=QtAgg (PyQt6 or PySide6).",
+        "Without a window, msenv-view --headless-screenshot viewer.png saves a picture of the "
+        "viewer.",
+    ]
     return "\n".join(lines)
 
 
@@ -366,7 +419,11 @@ class HumanWindow:
 
 
 def main(argv=None) -> None:
-    """msenv-view: the interactive mass-spring viewer (or, headless, one screenshot of it)."""
+    """msenv-view: the interactive mass-spring viewer (or, headless, one screenshot of it).
+
+    Without a display or an interactive matplotlib backend it says what is missing on stderr and
+    exits with status 1 (unless --headless-screenshot is given).
+    """
     parser = argparse.ArgumentParser(prog="msenv-view", description=main.__doc__,
                                      epilog=instructions(),
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -388,6 +445,10 @@ def main(argv=None) -> None:
         print(f"wrote {viewer.screenshot(args.headless_screenshot)}")
         viewer.quit()
         return
+    problem = window_problem()
+    if problem is not None:
+        print(problem, file=sys.stderr)
+        raise SystemExit(1)
     viewer = Viewer(style=args.style, seed=args.seed)
     viewer.add_cube()
     viewer.run()

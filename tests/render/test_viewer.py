@@ -4,6 +4,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import os  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.backend_bases import KeyEvent, MouseEvent  # noqa: E402
@@ -122,6 +126,19 @@ def test_stepping_advances_the_physics(viewer):
     assert viewer.time == pytest.approx(5 * viewer.substeps_per_frame * viewer.params.dt)
     assert viewer.sim.time[0] > 0
     assert viewer.sim.centroid()[0, 1] < height
+
+
+def test_viewer_without_a_display_says_what_is_missing_and_fails():
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MPLBACKEND")}
+    result = subprocess.run([sys.executable, "-m", "msenv.render.viewer"], env=env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0
+    message = result.stderr
+    assert "cannot open the viewer window" in message
+    assert "DISPLAY and WAYLAND_DISPLAY are unset" in message
+    assert "xvfb-run" in message and "MPLBACKEND" in message
+    assert result.stdout == ""
 
 
 def test_every_button_has_a_key_listed_in_the_instructions(viewer):
