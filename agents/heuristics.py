@@ -2,30 +2,43 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
 
 from agents.rollout import first_episodes
 
-# Observation layout of the msenv envs (see MassSpringVectorEnv): centroid velocity at 3:6,
-# then the task's extras last; SoftLanding's extras are (lowest_height, payload_load).
-_CENTROID_VY = 4
-_LOWEST_HEIGHT = -2
 G = 9.81
+"""the envs' gravity in m/s^2 (PhysicsParams' default, which no env argument changes)"""
+
+
+@functools.lru_cache(maxsize=None)
+def _layout_of(env_id: str, body: str = "cube") -> dict:
+    """The public observation layout (name -> slice) of `env_id` with `body`."""
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    env = gym.make(env_id, body=body)
+    layout = dict(env.unwrapped.observation_layout)
+    env.close()
+    return layout
 
 
 def hold_height_pd(obs: np.ndarray, kp: float = 25.0, kd: float = 10.0,
-                   lateral: float = 2.0) -> np.ndarray:
+                   lateral: float = 2.0, layout: dict | None = None) -> np.ndarray:
     """HoldHeight body-force actions (B, 3) from observations (B, D): a PD controller.
 
     The vertical force per particle is m (g + kp e - kd v_y), gravity compensation plus PD
-    on the height error e (HoldHeight's last observation entry) and the centroid's vertical
-    velocity: critically damped (kd = 2 sqrt(kp)) at 5 rad/s. Lateral velocity is damped.
-    Actions are that force over the env's default max_force, 2 m g per particle.
+    on the height error e and the centroid's vertical velocity: critically damped
+    (kd = 2 sqrt(kp)) at 5 rad/s. Lateral velocity is damped. Actions are that force over
+    the env's default max_force, 2 m g per particle. layout: the env's observation_layout
+    (name -> slice); by default the cube's.
     """
-    error = obs[:, -1]
-    velocity = obs[:, 3:6]
+    layout = _layout_of("msenv/HoldHeight-v0") if layout is None else layout
+    error = obs[:, layout["height_error"]][:, 0]
+    velocity = obs[:, layout["centroid_velocity"]]
     actions = np.empty((len(obs), 3))
     actions[:, 1] = 0.5 * (1.0 + (kp * error - kd * velocity[:, 1]) / G)
     actions[:, 0] = -0.5 * lateral * velocity[:, 0] / G
@@ -52,16 +65,21 @@ class LandingSchedule:
     """
 
     def __init__(self, soft: float = 30.0, firm: float = 150.0, ramp: float = 0.8,
-                 stiffness_range=(10.0, 20000.0), control_dt: float = 0.02):
+                 stiffness_range=(10.0, 20000.0), control_dt: float = 0.02,
+                 layout: dict | None = None):
         self.soft, self.firm, self.ramp = float(soft), float(firm), float(ramp)
         self.log_range = np.log(stiffness_range)
         self.control_dt = float(control_dt)
+        self.layout = layout
+        """the env's observation_layout (name -> slice); None: the cube's"""
         self.since = None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         if self.since is None or len(self.since) != len(obs):
             self.since = np.full(len(obs), np.nan)   # s since the body stopped descending
-        lowest, vy = obs[:, _LOWEST_HEIGHT], obs[:, _CENTROID_VY]
+        layout = _layout_of("msenv/SoftLanding-v0") if self.layout is None else self.layout
+        lowest = obs[:, layout["lowest_height"]][:, 0]
+        vy = obs[:, layout["centroid_velocity"]][:, 1]
         self.since[lowest > 0.2] = np.nan             # in the air: a (new) drop
         turned = np.isnan(self.since) & (lowest <= 0.005) & (vy >= 0.0)
         self.since[turned] = 0.0

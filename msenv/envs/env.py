@@ -6,6 +6,8 @@ import gymnasium as gym
 import numpy as np
 
 from msenv.envs.vector_env import MassSpringVectorEnv
+from msenv.physics.simulator import real_array
+from msenv.tasks.base import check_choice
 
 
 class MassSpringEnv(gym.Env):
@@ -16,14 +18,20 @@ class MassSpringEnv(gym.Env):
     def __init__(self, task, render_mode: str | None = None, **kwargs):
         if "max_episode_steps" in kwargs:
             raise ValueError("max_episode_steps is set by gymnasium.make's TimeLimit for a single env")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                             f"got {render_mode!r}")
+        if "num_envs" in kwargs:
+            raise ValueError("num_envs is for gymnasium.make_vec(id, num_envs=B, "
+                             "vectorization_mode='vector_entry_point'); a single env holds one "
+                             f"body, got num_envs={kwargs['num_envs']!r}")
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"], "or None")
         frames = None if render_mode is None else "rgb_array"
         self.vector = MassSpringVectorEnv(task, num_envs=1, render_mode=frames, **kwargs)
         self._window = None
         self.task = task
         self.sim = self.vector.sim
+        self.body = self.vector.body
+        self.observation_layout = self.vector.observation_layout
+        """name -> slice of every observation entry (see `msenv.envs.observation_layout`)"""
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": self.vector.metadata["render_fps"]}
         self.action_space = self.vector.single_action_space
@@ -40,7 +48,7 @@ class MassSpringEnv(gym.Env):
 
     def step(self, action):
         """One control step; see the task for the reward terms in `info`."""
-        action = np.asarray(action, dtype=np.float64)
+        action = real_array("action", action)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         obs, rewards, terminated, truncated, infos = self.vector.step(action[None])
@@ -53,6 +61,12 @@ class MassSpringEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), info
+
+    def __getstate__(self) -> dict:
+        # A window belongs to the display it was opened on: a copy opens its own.
+        state = self.__dict__.copy()
+        state["_window"] = None
+        return state
 
     def render(self):
         """(H, W, 3) uint8 frame for "rgb_array"; for "human", show it in a window."""

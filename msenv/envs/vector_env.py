@@ -14,8 +14,9 @@ from gymnasium.vector.utils import batch_space
 from numba import njit
 
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.physics.params import check_integer, check_range
-from msenv.tasks.base import Task, check_interval
+from msenv.physics.params import RANGES, check_integer, check_range
+from msenv.physics.simulator import MAX_BODIES, MAX_SUBSTEPS, compiled_call, real_array
+from msenv.tasks.base import Task, check_choice, check_interval
 
 ACTION_MODES = ("stiffness", "force")
 FORCE_MODES = ("particle", "body")
@@ -24,6 +25,31 @@ OBSERVATION_LIMIT = 1.0e3
 """bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
 UNSTABLE_PENALTY = 10.0
 ESCAPE_PENALTY = 10.0
+RENDER_SIZE_RANGE = (16, 4096)
+"""allowed render_width and render_height in pixels"""
+MAX_FORCE_LIMIT = 1e12
+"""largest max_force in N"""
+ARENA_LIMIT = 1e6
+"""largest arena_size in m"""
+
+
+def observation_layout(num_particles: int, extra_names=()) -> dict[str, slice]:
+    """Name -> slice of each entry of a msenv observation, for a body of `num_particles`
+    particles and a task with observation extras `extra_names` (in that order).
+
+    "centroid" (3, m), "centroid_velocity" (3, m/s), "positions" (3N, m, particle by
+    particle, relative to the centroid), "velocities" (3N, m/s, relative to the centroid
+    velocity), "stiffness" (3, the spring constants mapped like the stiffness action), then
+    one entry per extra name.
+    """
+    n3 = 3 * num_particles
+    sizes = [("centroid", 3), ("centroid_velocity", 3), ("positions", n3), ("velocities", n3),
+             ("stiffness", 3)] + [(name, 1) for name in extra_names]
+    layout, start = {}, 0
+    for name, size in sizes:
+        layout[name] = slice(start, start + size)
+        start += size
+    return layout
 
 
 @njit(cache=True, error_model="numpy")
@@ -42,13 +68,47 @@ def _observation_tail(stiffness, extras, low, high, out, column):
 
 def make_body(body: str, resolution: int, size: float) -> Body:
     """The named body, its min corner at the origin."""
+    check_choice("body", body, BODIES)
     if body == "cube":
         return Body.cube(size=size, resolution=resolution)
-    if body == "four_cubes":
-        if resolution != 1:
-            raise ValueError(f"resolution must be 1 for body='four_cubes', got {resolution!r}")
-        return Body.four_cubes(size=size)
-    raise ValueError(f"body must be one of {', '.join(map(repr, BODIES))}, got {body!r}")
+    if check_integer("resolution", resolution) != 1:
+        raise ValueError(f"resolution must be 1 for body='four_cubes', got {resolution!r}")
+    return Body.four_cubes(size=size)
+
+
+ENV_ARGUMENTS = {
+    "body": '"cube" or "four_cubes" (the seed\'s 2 x 1 x 2 slab of cubes)',
+    "resolution": "cells per cube edge, in [1, 64] (1 for four_cubes)",
+    "size": "edge of the cube (of each cube for four_cubes) in m",
+    "mass": "mass of every particle in kg, in [1e-6, 1e6]",
+    "k_regular": "REGULAR (edge) spring constant in N/m, in [0, 1e9]",
+    "k_face": "FACE (face diagonal) spring constant in N/m, in [0, 1e9]",
+    "k_diagonal": "DIAGONAL (body diagonal) spring constant in N/m, in [0, 1e9]",
+    "damping": "spring damping in N s/m, in [0, 1e9]",
+    "stiffness_damping": "Rayleigh beta in s: each spring's damping is damping + beta k",
+    "drag": "viscous drag per particle in N s/m, in [0, 1e9]",
+    "dt": "physics substep in s, in [1e-7, 1]",
+    "substeps": "substeps per env step, in [1, 1e6]",
+    "integrator": '"euler", "semi-implicit", "rk4" or "implicit"',
+    "action_mode": '"stiffness" or "force"; None: the task\'s default',
+    "force_mode": '"particle" (3N actions) or "body" (3); None: the task\'s default',
+    "max_force": "force per particle and axis of an action of 1, in N; None: 2 m g",
+    "stiffness_range": "(low, high) N/m that the stiffness action spans; None: the task's",
+    "mass_range": "(low, high) kg: each episode draws the particle mass; None: fixed",
+    "stiffness_scale_range": "(low, high): each episode scales the spring constants; None: 1",
+    "arena_size": "m: a centroid farther from the origin along an axis ends the episode",
+    "render_mode": '"rgb_array" (the single env also "human") or None',
+    "render_width": "frame width in pixels, in [16, 4096]",
+    "render_height": "frame height in pixels, in [16, 4096]",
+}
+"""one line on each keyword argument that every env takes (besides its task's own)"""
+
+
+def arguments_table(parameters, descriptions: dict) -> str:
+    """A Markdown table of keyword `parameters` (inspect.Parameter) with their defaults."""
+    rows = ["| argument | default | meaning |", "|---|---|---|"]
+    rows += [f"| `{p.name}` | `{p.default!r}` | {descriptions[p.name]} |" for p in parameters]
+    return "\n".join(rows)
 
 
 class MassSpringVectorEnv(VectorEnv):
@@ -57,9 +117,10 @@ class MassSpringVectorEnv(VectorEnv):
     Observation (float32) of each env, in this order: the centroid (3, m), the centroid
     velocity (3, m/s), every particle's position relative to the centroid (3N, m) and velocity
     relative to the centroid velocity (3N, m/s), the spring constants mapped onto [-1, 1] like
-    the stiffness action (3), then the task's extras.
+    the stiffness action (3), then the task's extras; `observation_layout` names each slice.
     Autoreset follows Gymnasium's NEXT_STEP mode: the step after an episode ends resets that
     env, ignores its action and returns its first observation with zero reward.
+    Every keyword argument is listed in `ENV_ARGUMENTS` (and in each id's factory docstring).
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -75,32 +136,31 @@ class MassSpringVectorEnv(VectorEnv):
                  max_episode_steps: int | None = None, arena_size: float = 20.0,
                  render_mode: str | None = None, render_width: int = 480,
                  render_height: int = 480):
-        num_envs = check_integer("num_envs", num_envs)
-        substeps = check_integer("substeps", substeps)
+        num_envs = check_integer("num_envs", num_envs, high=MAX_BODIES)
+        substeps = check_integer("substeps", substeps, high=MAX_SUBSTEPS)
         action_mode = task.default_action_mode if action_mode is None else action_mode
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {', '.join(map(repr, ACTION_MODES))}, "
-                             f"got {action_mode!r}")
+        check_choice("action_mode", action_mode, ACTION_MODES)
         force_mode = task.default_force_mode if force_mode is None else force_mode
-        if force_mode not in FORCE_MODES:
-            raise ValueError(f"force_mode must be one of {', '.join(map(repr, FORCE_MODES))}, "
-                             f"got {force_mode!r}")
+        check_choice("force_mode", force_mode, FORCE_MODES)
         if max_episode_steps is not None:
             max_episode_steps = check_integer("max_episode_steps", max_episode_steps)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                             f"got {render_mode!r}")
-        self.arena_size = check_range("arena_size", arena_size, 0.0, np.inf, False)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"], "or None")
+        render_width = check_integer("render_width", render_width, *RENDER_SIZE_RANGE)
+        render_height = check_integer("render_height", render_height, *RENDER_SIZE_RANGE)
+        self.arena_size = check_range("arena_size", arena_size, 0.0, ARENA_LIMIT, False, True)
+        k_high = RANGES["k_regular"][1]
         stiffness_range = task.default_stiffness_range if stiffness_range is None else stiffness_range
-        self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-9, 1e12)
+        self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-3, k_high)
         self._log_stiffness_range = tuple(np.log(self.stiffness_range))
         if self.stiffness_range[0] == self.stiffness_range[1]:
             raise ValueError(f"stiffness_range must have low < high, got {stiffness_range!r}")
+        mass_low, mass_high = RANGES["mass"][:2]
         self.mass_range = (None if mass_range is None
-                           else check_interval("mass_range", mass_range, 1e-9, 1e9))
+                           else check_interval("mass_range", mass_range, mass_low, mass_high))
         self.stiffness_scale_range = (
             None if stiffness_scale_range is None
-            else check_interval("stiffness_scale_range", stiffness_scale_range, 1e-9, 1e9))
+            else check_interval("stiffness_scale_range", stiffness_scale_range, 0.0, 1e3))
 
         # PhysicsParams validates the physical arguments and names any that is out of range.
         params = PhysicsParams(mass=mass, k_regular=k_regular, k_face=k_face,
@@ -115,12 +175,19 @@ class MassSpringVectorEnv(VectorEnv):
         self.force_mode = force_mode
         self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
-        self.render_size = (int(render_height), int(render_width))
+        self.render_size = (render_height, render_width)
         self.sim = Simulator(self.body, params, num_envs=self.num_envs)
         self.nominal_mass = params.mass
         self.nominal_stiffness = np.array(params.stiffness)
+        if self.stiffness_scale_range is not None:
+            scaled = self.nominal_stiffness.max() * self.stiffness_scale_range[1]
+            if scaled > k_high:  # a reset would set spring constants out of range
+                raise ValueError(f"stiffness_scale_range must keep every spring constant in "
+                                 f"[0, {k_high:g}]: {self.stiffness_scale_range[1]:g} x "
+                                 f"{self.nominal_stiffness.max():g} N/m is {scaled:g}")
         self.max_force = (2.0 * params.mass * params.gravity if max_force is None
-                          else check_range("max_force", max_force, 0.0, np.inf, False))
+                          else check_range("max_force", max_force, 0.0, MAX_FORCE_LIMIT, False,
+                                           True))
         self.task = task
         task.bind(self.body, self.num_envs, self.control_dt, action_mode)
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_dt)}
@@ -136,6 +203,8 @@ class MassSpringVectorEnv(VectorEnv):
         low = np.concatenate([np.full(core, -OBSERVATION_LIMIT), extra_low]).astype(np.float32)
         high = np.concatenate([np.full(core, OBSERVATION_LIMIT), extra_high]).astype(np.float32)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_layout = observation_layout(n, task.extra_names)
+        """name -> slice of every observation entry (see `observation_layout`)"""
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._obs_low, self._obs_high = low, high
@@ -161,9 +230,7 @@ class MassSpringVectorEnv(VectorEnv):
             if mask.shape != (self.num_envs,):
                 raise ValueError(f"options['reset_mask'] must have shape ({self.num_envs},)")
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int or a list of {self.num_envs} ints")
+            seeds = _seeds(seed, self.num_envs)
             for i in np.flatnonzero(mask):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         self._reset_envs(np.flatnonzero(mask))
@@ -197,7 +264,7 @@ class MassSpringVectorEnv(VectorEnv):
     # -------------------------------------------------------------------------------- stepping
     def step(self, actions):
         """Apply (B, A) actions in [-1, 1] for one control step of `substeps` physics substeps."""
-        actions = np.asarray(actions, dtype=np.float64)
+        actions = real_array("actions", actions).astype(np.float64, copy=False)
         if actions.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
         if not np.isfinite(actions).all():
@@ -240,6 +307,11 @@ class MassSpringVectorEnv(VectorEnv):
         self._autoreset = done
         infos = {f"reward_{name}": value for name, value in terms.items()}
         infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
+        # Gymnasium's masks, as SyncVectorEnv gives them: every entry holds where the env
+        # stepped, none where it was reset instead; is_success holds at episode ends.
+        stepped = ~resetting
+        for name in list(infos):
+            infos["_" + name] = stepped
         infos["is_success"] = success & done
         infos["_is_success"] = done
         obs = self._observation()
@@ -262,7 +334,9 @@ class MassSpringVectorEnv(VectorEnv):
     def action_from_stiffness(self, stiffness) -> np.ndarray:
         """The inverse of stiffness_from_action (not clipped)."""
         low, high = self._log_stiffness_range
-        return 2.0 * (np.log(stiffness) - low) / (high - low) - 1.0
+        # A spring constant of 0 (allowed) maps far below -1, not to -inf.
+        logs = np.log(np.maximum(stiffness, np.finfo(np.float64).tiny))
+        return 2.0 * (logs - low) / (high - low) - 1.0
 
     def _observation(self) -> np.ndarray:
         """The (B, D) float32 observations."""
@@ -274,8 +348,8 @@ class MassSpringVectorEnv(VectorEnv):
         if self._stiffness_seen != sim.stiffness_version:  # mapped again only when changed
             self._stiffness_seen = sim.stiffness_version
             self._stiffness_observed = self.action_from_stiffness(sim.stiffness)
-        _observation_tail(self._stiffness_observed, self.task.extras(sim), self._tail_low,
-                          self._tail_high, obs, self._stiffness_column)
+        compiled_call(_observation_tail, self._stiffness_observed, self.task.extras(sim),
+                      self._tail_low, self._tail_high, obs, self._stiffness_column)
         return obs
 
     # ------------------------------------------------------------------------------ rendering
@@ -286,14 +360,34 @@ class MassSpringVectorEnv(VectorEnv):
         return tuple(self.render_frame(i) for i in range(self.num_envs))
 
     def render_frame(self, index: int = 0) -> np.ndarray:
-        """(H, W, 3) uint8 frame of env `index`."""
+        """(H, W, 3) uint8 frame of env `index`, with the task's guides (a target, say)."""
         if self._renderer is None:
             from msenv.render import Renderer
 
             height, width = self.render_size
             self._renderer = Renderer(self.body, width=width, height=height)
-        return self._renderer.render(self.sim.x[index])
+        return self._renderer.render(self.sim.x[index], **self.task.render_guides(index))
 
     def close(self, **kwargs):
         """Release the renderer (its figure is not registered with pyplot: dropping it frees it)."""
         self._renderer = None
+
+    def __getstate__(self) -> dict:
+        # The renderer holds a matplotlib figure: a copy draws its own when it first renders.
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+
+def _seeds(seed, num_envs: int) -> list[int]:
+    """The per-env seeds of reset(seed=...): an int (numpy's too) gives seed, seed + 1, ...;
+    a sequence gives one seed per env."""
+    def whole(value):
+        return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+    if whole(seed):
+        return [int(seed) + i for i in range(num_envs)]
+    if (isinstance(seed, (list, tuple, np.ndarray)) and len(seed) == num_envs
+            and all(whole(s) for s in seed)):
+        return [int(s) for s in seed]
+    raise ValueError(f"seed must be an int or a sequence of {num_envs} ints, got {seed!r}")

@@ -10,6 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics import Body, Simulator
+from msenv.physics.params import real_number
+
+
+WEIGHT_LIMIT = 1e6
+"""largest weight of a reward term: rewards stay finite whatever the state"""
 
 
 class Task:
@@ -46,6 +51,10 @@ class Task:
         """Low and high bounds of the extra entries, each (len(extra_names),)."""
         return np.zeros(0), np.zeros(0)
 
+    def render_guides(self, index: int) -> dict:
+        """Keyword arguments of `Renderer.render` that show env `index`'s goal (none here)."""
+        return {}
+
     def outcome(self, sim: Simulator, action: np.ndarray):
         """(terms, terminated, success) after a step; `action` is the (B, A) action in [-1, 1].
 
@@ -66,11 +75,23 @@ def random_rotation(rng: np.random.Generator, max_angle: float) -> np.ndarray:
 
 
 def check_interval(name: str, value, low: float, high: float) -> tuple[float, float]:
-    """`value` as a (lo, hi) pair with low <= lo <= hi <= high, or a ValueError naming it."""
+    """`value` as a (lo, hi) pair of real numbers with low <= lo <= hi <= high, or a
+    ValueError naming it (a string is not a pair: "12" is not (1, 2))."""
+    pair = isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2
     try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (low, high) pair, got {value!r}") from None
+        lo, hi = (real_number(name, v) for v in value) if pair else (None, None)
+    except ValueError:
+        pair = False
+    if not pair:
+        raise ValueError(f"{name} must be a (low, high) pair of real numbers, got {value!r}")
     if not (low <= lo <= hi <= high):
         raise ValueError(f"{name} must satisfy {low:g} <= low <= high <= {high:g}, got {value!r}")
-    return lo, hi
+    return lo + 0.0, hi + 0.0
+
+
+def check_choice(name: str, value, choices, extra: str = "") -> str:
+    """`value` if it is one of the strings `choices`, else a ValueError listing them."""
+    if not isinstance(value, str) or value not in choices:
+        listed = ", ".join(map(repr, choices)) + (f" {extra}" if extra else "")
+        raise ValueError(f"{name} must be one of {listed}, got {value!r}")
+    return value

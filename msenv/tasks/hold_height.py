@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics.params import check_range
-from msenv.tasks.base import Task, check_interval
+from msenv.tasks.base import WEIGHT_LIMIT, Task, check_interval
 
 
 class HoldHeight(Task):
@@ -47,9 +47,16 @@ class HoldHeight(Task):
     only when the simulation becomes unstable or the body leaves the arena.
 
     ## Arguments
-    The env's keyword arguments (see SoftLanding) and this task's: target_range,
-    ctrl_weight (0.05), tolerance (0.05 m), hold_time (1 s). Invalid values raise ValueError
-    naming the argument.
+    This task's keyword arguments (the env's own, shared by every task, follow in the
+    factory's docstring, `help(msenv.envs.make_hold_height)`); invalid values raise
+    ValueError naming the argument:
+
+    | argument | default | meaning |
+    |---|---|---|
+    | `target_range` | `None` | (low, high) m of the target; None: see Starting State |
+    | `ctrl_weight` | `0.05` | weight of the `ctrl` term |
+    | `tolerance` | `0.05` | m: the height error of a success |
+    | `hold_time` | `1.0` | s the error must stay within `tolerance` at the end |
 
     ## Version History
     - v0: initial version.
@@ -64,9 +71,9 @@ class HoldHeight(Task):
     def __init__(self, target_range=None, ctrl_weight: float = 0.05, tolerance: float = 0.05,
                  hold_time: float = 1.0):
         self.target_range = target_range
-        self.ctrl_weight = check_range("ctrl_weight", ctrl_weight, 0.0, np.inf)
-        self.tolerance = check_range("tolerance", tolerance, 0.0, np.inf, False)
-        self.hold_time = check_range("hold_time", hold_time, 0.0, np.inf, False)
+        self.ctrl_weight = check_range("ctrl_weight", ctrl_weight, 0.0, WEIGHT_LIMIT, True, True)
+        self.tolerance = check_range("tolerance", tolerance, 0.0, 100.0, False, True)
+        self.hold_time = check_range("hold_time", hold_time, 0.0, 1e6, False, True)
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
@@ -103,6 +110,9 @@ class HoldHeight(Task):
 
     def extra_bounds(self):
         return np.array([0.0, -1000.0]), np.array([100.0, 1000.0])
+
+    def render_guides(self, index):
+        return {"target_height": float(self.targets[index])}
 
     def outcome(self, sim, action):
         error = np.abs(sim.centroid()[:, 1] - self.targets)

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics.params import check_range
-from msenv.tasks.base import Task, check_interval, random_rotation
-
-G = 9.81
+from msenv.tasks.base import WEIGHT_LIMIT, Task, check_interval, random_rotation
 
 
 class SoftLanding(Task):
@@ -58,13 +56,24 @@ class SoftLanding(Task):
     after 250 steps (5 s) by `gymnasium.make`'s TimeLimit.
 
     ## Arguments
-    The env's keyword arguments (body, resolution, size, mass, k_regular, k_face, k_diagonal,
-    damping, stiffness_damping, drag, dt (2 ms), substeps (10 per env step), integrator,
-    action_mode, force_mode, max_force, stiffness_range, mass_range, stiffness_scale_range,
-    arena_size, render_mode, ...) and this task's: drop_height_range, max_tilt, max_lateral_speed, impact_weight (2),
-    bounce_weight (5), shape_weight (2), settle_bonus (5), collapse_penalty (10),
-    min_volume_ratio (0.3), settle_speed (0.05 m/s), settle_shape_tolerance (0.03),
-    bounce_clearance (0.01 m). Invalid values raise ValueError naming the argument.
+    This task's keyword arguments (the env's own, shared by every task, follow in the
+    factory's docstring, `help(msenv.envs.make_soft_landing)`); invalid values raise
+    ValueError naming the argument:
+
+    | argument | default | meaning |
+    |---|---|---|
+    | `drop_height_range` | `(1.0, 2.0)` | (low, high) m: the lowest particle's start height |
+    | `max_tilt` | `0.2` | largest start tilt in rad, about a random horizontal axis |
+    | `max_lateral_speed` | `0.5` | largest start speed along the floor in m/s |
+    | `impact_weight` | `2.0` | weight of the `impact` term |
+    | `bounce_weight` | `5.0` | weight of the `bounce` term |
+    | `shape_weight` | `2.0` | weight of the `shape` term |
+    | `settle_bonus` | `5.0` | reward on the step the body settles |
+    | `collapse_penalty` | `10.0` | penalty on the step a cell collapses |
+    | `min_volume_ratio` | `0.3` | a cell below this fraction of its rest volume collapses |
+    | `settle_speed` | `0.05` | m/s every particle must be below to settle |
+    | `settle_shape_tolerance` | `0.03` | largest cell volume error when settled |
+    | `bounce_clearance` | `0.01` | m above the floor from which the body counts as airborne |
 
     ## Version History
     - v0: initial version.
@@ -82,18 +91,21 @@ class SoftLanding(Task):
                  min_volume_ratio: float = 0.3, settle_speed: float = 0.05,
                  settle_shape_tolerance: float = 0.03, bounce_clearance: float = 0.01):
         self.drop_height_range = check_interval("drop_height_range", drop_height_range, 0.0, 100.0)
-        self.max_tilt = check_range("max_tilt", max_tilt, 0.0, np.inf)
-        self.max_lateral_speed = check_range("max_lateral_speed", max_lateral_speed, 0.0, np.inf)
-        self.impact_weight = check_range("impact_weight", impact_weight, 0.0, np.inf)
-        self.bounce_weight = check_range("bounce_weight", bounce_weight, 0.0, np.inf)
-        self.shape_weight = check_range("shape_weight", shape_weight, 0.0, np.inf)
-        self.settle_bonus = check_range("settle_bonus", settle_bonus, 0.0, np.inf)
-        self.collapse_penalty = check_range("collapse_penalty", collapse_penalty, 0.0, np.inf)
+        self.max_tilt = check_range("max_tilt", max_tilt, 0.0, np.pi, True, True)
+        self.max_lateral_speed = check_range("max_lateral_speed", max_lateral_speed, 0.0, 100.0,
+                                             True, True)
+        self.impact_weight = check_range("impact_weight", impact_weight, 0.0, WEIGHT_LIMIT, True, True)
+        self.bounce_weight = check_range("bounce_weight", bounce_weight, 0.0, WEIGHT_LIMIT, True, True)
+        self.shape_weight = check_range("shape_weight", shape_weight, 0.0, WEIGHT_LIMIT, True, True)
+        self.settle_bonus = check_range("settle_bonus", settle_bonus, 0.0, WEIGHT_LIMIT, True, True)
+        self.collapse_penalty = check_range("collapse_penalty", collapse_penalty, 0.0, WEIGHT_LIMIT,
+                                            True, True)
         self.min_volume_ratio = check_range("min_volume_ratio", min_volume_ratio, 0.0, 1.0)
-        self.settle_speed = check_range("settle_speed", settle_speed, 0.0, np.inf, False)
+        self.settle_speed = check_range("settle_speed", settle_speed, 0.0, 1e3, False, True)
         self.settle_shape_tolerance = check_range("settle_shape_tolerance",
                                                   settle_shape_tolerance, 0.0, 1.0, False)
-        self.bounce_clearance = check_range("bounce_clearance", bounce_clearance, 0.0, np.inf)
+        self.bounce_clearance = check_range("bounce_clearance", bounce_clearance, 0.0, 100.0, True,
+                                            True)
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
@@ -128,7 +140,9 @@ class SoftLanding(Task):
     def outcome(self, sim, action):
         dt = self.control_dt
         after = sim.centroid_velocity(self.payload)[:, 1]
-        self.load = (after - self.payload_velocity) / (dt * G) + 1.0
+        # In units of the simulator's g; in zero gravity (no weight to compare with) in m/s^2.
+        g = sim.params.gravity or 1.0
+        self.load = (after - self.payload_velocity) / (dt * g) + 1.0
         lowest = sim.lowest_height()
         self.touched |= lowest < 0.0
         airborne = self.touched & (lowest > self.bounce_clearance)

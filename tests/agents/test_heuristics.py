@@ -46,3 +46,18 @@ def test_hold_height_pd_controller_succeeds_on_most_episodes():
     random, random_success = episode_returns(random_policy(3), range(100, 140),
                                              env_id="msenv/HoldHeight-v0")
     assert returns.mean() > random.mean() + 1.0 and random_success.mean() < 0.1
+
+
+def test_heuristics_read_the_observation_by_name_for_any_body():
+    import gymnasium as gym
+
+    from agents.heuristics import hold_height_pd
+
+    env = gym.make("msenv/HoldHeight-v0", body="four_cubes")
+    layout = env.unwrapped.observation_layout
+    returns, success = episode_returns(lambda obs: hold_height_pd(obs, layout=layout),
+                                       range(100, 108), "msenv/HoldHeight-v0", body="four_cubes")
+    assert success.mean() >= 0.75
+    # The cube's layout on four cubes' observations reads the wrong entries.
+    cube_layout = gym.make("msenv/HoldHeight-v0").unwrapped.observation_layout
+    assert cube_layout["height_error"] != layout["height_error"]

@@ -251,3 +251,55 @@ def test_task_docstrings_follow_gymnasiums_format(task):
     for heading in ("Description", "Action Space", "Observation Space", "Rewards",
                     "Starting State", "Episode End", "Arguments", "Version History"):
         assert f"## {heading}" in doc, heading
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_vector_infos_have_the_keys_and_masks_that_sync_vector_env_gives(env_id):
+    native = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point",
+                          max_episode_steps=4)
+    sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync", max_episode_steps=4)
+    native.reset(seed=0)
+    sync.reset(seed=0)
+    actions = np.zeros(native.action_space.shape, dtype=np.float32)
+    for step in range(6):  # through an end (step 3) and the autoreset step after it (4)
+        _, _, _, _, mine = native.step(actions)
+        _, _, _, _, theirs = sync.step(actions)
+        # Sync drops a key when no env stepped (all reset): the native env keeps it, masked.
+        assert set(theirs) <= set(mine) and any(k.startswith("_reward_") for k in mine)
+        for key in mine:
+            if key.startswith("_") and key != "_is_success":
+                expected = theirs.get(key, np.zeros(3, dtype=bool))
+                np.testing.assert_array_equal(mine[key], expected, err_msg=f"{key} {step}")
+        assert mine["_sim_unstable"].all() == (step != 4)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_observation_layout_names_every_entry(env_id):
+    env = gym.make(env_id, body="four_cubes").unwrapped
+    layout = env.vector.observation_layout
+    size = env.observation_space.shape[0]
+    covered = np.zeros(size, dtype=int)
+    for part in layout.values():
+        covered[part] += 1
+    assert (covered == 1).all()  # every entry named exactly once
+    obs, _ = env.reset(seed=1)
+    sim = env.sim
+    np.testing.assert_allclose(obs[layout["centroid"]], sim.centroid()[0], rtol=1e-6)
+    np.testing.assert_allclose(obs[layout["positions"]].reshape(-1, 3),
+                               sim.x[0] - sim.centroid()[0], atol=1e-6)
+    for name in env.task.extra_names:
+        assert layout[name].stop - layout[name].start == 1
+    assert list(layout)[-len(env.task.extra_names):] == list(env.task.extra_names)
+
+
+def test_hold_height_frames_show_the_target_height():
+    env = gym.make("msenv/HoldHeight-v0", render_mode="rgb_array", render_width=96,
+                   render_height=96)
+    env.reset(seed=0)
+    guides = env.unwrapped.task.render_guides(0)
+    assert guides == {"target_height": pytest.approx(env.unwrapped.task.targets[0])}
+    from msenv.render import Renderer
+
+    renderer = Renderer(env.unwrapped.body, width=96, height=96)
+    plain = renderer.render(env.unwrapped.sim.x[0])
+    assert not np.array_equal(env.render(), plain)  # the env's frame has the target on it
