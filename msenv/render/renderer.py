@@ -25,7 +25,7 @@ from matplotlib.transforms import IdentityTransform
 from msenv.physics import Body
 from msenv.physics.params import check_integer, check_range
 
-__all__ = ["Renderer", "STYLES", "SPRING_COLORINGS", "tile_frames"]
+__all__ = ["Renderer", "STYLES", "SPRING_COLORINGS", "strain_colors", "tile_frames"]
 
 STYLES = ("springs", "shaded")
 """view styles: the seed's mass-spring view, and lit outer faces (optionally with springs on top)"""
@@ -419,7 +419,7 @@ class Renderer:
                 raise ValueError(f"strain must have shape ({body.num_springs},), got {strain.shape}")
             relative = np.clip(strain[springs] / self.strain_range, -1.0, 1.0)
             groups = np.rint((relative + 1.0) * _STRAIN_LEVELS).astype(np.int64)
-            colors = _strain_colors(np.arange(2 * _STRAIN_LEVELS + 1) / _STRAIN_LEVELS - 1.0)
+            colors = strain_colors(np.arange(2 * _STRAIN_LEVELS + 1) / _STRAIN_LEVELS - 1.0)
         # One NaN-broken polyline per colour: a few paths instead of one per spring.
         segments = pixels[body.springs[springs]]  # (K, 2, 2)
         used = np.unique(groups)
@@ -440,7 +440,7 @@ def _label_path(text: str) -> Path:
     return Path(path.vertices - (extents.x0, 0.5 * (extents.y0 + extents.y1)), path.codes)
 
 
-def _strain_colors(relative: np.ndarray) -> np.ndarray:
+def strain_colors(relative: np.ndarray) -> np.ndarray:
     """(K,) strain over its full-colour range -> (K, 3) RGB: blue < 0 < red, grey at rest."""
     t = np.clip(relative, -1.0, 1.0)[:, None]
     rest, stretched, compressed = np.array([0.45, 0.45, 0.45]), np.array([0.85, 0.1, 0.1]), \

@@ -6,23 +6,26 @@ for the particle mass and the three spring constants. Here it is a matplotlib wi
 drawn by `Renderer` and shown with imshow, next to `matplotlib.widgets` buttons and sliders.
 
 All the behaviour is in `Viewer`'s methods; the buttons, sliders, keys and the animation timer only
-call them, so tests drive the viewer headless with the Agg backend.
+call them, so tests drive the viewer headless with the Agg backend (and a fake clock).
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
-from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.render.renderer import STYLES, Renderer
+from msenv.physics import Body, PhysicsParams, Simulator, SpringType
+from msenv.render.renderer import (SPRING_COLORINGS, SPRING_TYPE_COLORS, STYLES, Renderer,
+                                   strain_colors)
 
 __all__ = ["Viewer", "HumanWindow", "combine_bodies", "main", "window_problem",
-           "TIME_STEP_FACTOR", "SIZE_FACTOR"]
+           "TIME_STEP_FACTOR", "SIZE_FACTOR", "RATE_WINDOW"]
 
 TIME_STEP_FACTOR = 2.0
 """the time-step buttons multiply or divide dt by this"""
@@ -30,6 +33,8 @@ SIZE_FACTOR = 1.25
 """the mass-size and spring-thickness buttons multiply or divide them by this"""
 FRAME_SECONDS = 1.0 / 30.0
 """simulated seconds per frame at the initial time step: the animation runs in real time at 30 fps"""
+RATE_WINDOW = 1.0
+"""wall-clock seconds over which the real-time factor is measured"""
 
 # (name, button label, keys, Viewer method, description): the buttons, top to bottom.
 CONTROLS = (
@@ -50,18 +55,36 @@ CONTROLS = (
     ("thinner_springs", "Springs -", ("T",), "thinner_springs",
      f"draw the springs {SIZE_FACTOR:g} times thinner"),
     ("style", "View style", ("v",), "toggle_style", "switch between the springs and shaded views"),
+    ("colors", "Colours", ("s",), "toggle_spring_colors",
+     "colour the springs by type or by strain"),
     ("quit", "Quit", ("q", "escape"), "quit", "close the viewer"),
 )
 
-# (PhysicsParams field, label, low, high, log10 scale): the sliders, top to bottom.
+# (PhysicsParams field, label, low, high, unit, log scale): the sliders, top to bottom. A log-scale
+# slider moves along log10 of the value (stiffness spans decades); every slider shows the value
+# itself, in its unit.
 SLIDERS = (
-    ("mass", "particle mass [kg]", 0.1, 10.0, False),
-    ("k_regular", "log10 k regular [N/m]", 1.0, 5.0, True),
-    ("k_face", "log10 k face [N/m]", 1.0, 5.0, True),
-    ("k_diagonal", "log10 k diagonal [N/m]", 1.0, 5.0, True),
-    ("damping", "spring damping [N s/m]", 0.0, 50.0, False),
-    ("drag", "drag [N s/m]", 0.0, 5.0, False),
+    ("mass", "particle mass", 0.1, 10.0, "kg", False),
+    ("k_regular", "k regular (log scale)", 10.0, 1e5, "N/m", True),
+    ("k_face", "k face (log scale)", 10.0, 1e5, "N/m", True),
+    ("k_diagonal", "k diagonal (log scale)", 10.0, 1e5, "N/m", True),
+    ("damping", "spring damping", 0.0, 50.0, "N s/m", False),
+    ("drag", "drag", 0.0, 5.0, "N s/m", False),
 )
+
+# What each spring type joins, for the legend.
+SPRING_TYPE_ROLES = {SpringType.REGULAR: "cell edges", SpringType.FACE: "face diagonals",
+                     SpringType.DIAGONAL: "body diagonals"}
+
+
+def button_label(label: str, keys) -> str:
+    """A button's text: its label and its first key, as in "Cube (c)"."""
+    return f"{label} ({keys[0]})"
+
+
+def format_value(value: float, unit: str) -> str:
+    """A slider's shown value in its unit: "2,000 N/m", "0.5 kg"."""
+    return f"{value:,.0f} {unit}" if abs(value) >= 100 else f"{value:.3g} {unit}"
 
 
 def instructions() -> str:
@@ -69,8 +92,8 @@ def instructions() -> str:
     lines = ["Controls (button: keys - what it does)", ""]
     for _, label, keys, _, description in CONTROLS:
         lines.append(f"{label}: {' or '.join(keys)} - {description}")
-    lines += ["", "Sliders: particle mass, the three spring constants (log scale), spring",
-              "damping and drag; they apply at once to every body in the scene."]
+    lines += ["", "Sliders: particle mass, the three spring constants in N/m (log-scale",
+              "sliders), spring damping and drag; they apply at once to every body."]
     return "\n".join(lines)
 
 
@@ -143,13 +166,19 @@ class Viewer:
         seed: seed of the generator that places new bodies.
         frame_size: (width, height) of the rendered scene in pixels.
         cube_size: edge of a created cube in m (the four attached cubes use the same edge).
+        spring_colors: the initial spring colouring, one of SPRING_COLORINGS.
+        clock: returns wall-clock seconds (time.perf_counter when None); read once per frame to
+            measure the real-time factor.
 
     Each frame takes a fixed number of substeps (FRAME_SECONDS at the initial time step), so
-    the time-step buttons speed the animation up or slow it down, as in the seed.
+    the time-step buttons speed the animation up or slow it down, as in the seed. The
+    real-time factor on screen is measured: simulated seconds advanced per wall-clock second
+    over the last RATE_WINDOW.
     """
 
     def __init__(self, params: PhysicsParams | None = None, style: str = "springs",
-                 seed: int = 0, frame_size=(640, 480), cube_size: float = 1.0):
+                 seed: int = 0, frame_size=(640, 480), cube_size: float = 1.0,
+                 spring_colors: str = "type", clock=None):
         import matplotlib.pyplot as plt
         from matplotlib.widgets import Button, Slider
 
@@ -165,39 +194,53 @@ class Viewer:
         self.time = 0.0
         self.closed = False
         self._timer = None
-        self.renderer = Renderer(None, width=frame_size[0], height=frame_size[1], style=style)
+        self._clock = time.perf_counter if clock is None else clock
+        self._frames = collections.deque()  # (wall-clock s, simulated s) of the recent frames
+        self.renderer = Renderer(None, width=frame_size[0], height=frame_size[1], style=style,
+                                 spring_colors=spring_colors)
 
         self.figure = plt.figure("msenv viewer", figsize=(10.0, 6.6), dpi=100)
         manager = self.figure.canvas.manager
         if manager is not None and manager.key_press_handler_id is not None:
             # matplotlib's default keys (f fullscreen, q quit, ...) would clash with ours.
             self.figure.canvas.mpl_disconnect(manager.key_press_handler_id)
-        self._image_axes = self.figure.add_axes((0.17, 0.30, 0.82, 0.62))
+        # The scene on the left of the space beside the buttons; legend and rate to its right.
+        self._image_axes = self.figure.add_axes((0.16, 0.30, 0.6, 0.62), anchor="W")
         self._image_axes.set_axis_off()
         self._image = self._image_axes.imshow(self.renderer.render(), interpolation="nearest")
-        self._status = self.figure.text(0.17, 0.95, "", family="monospace", fontsize=9)
-        self._help = self.figure.text(0.58, 0.61, instructions(), ha="center", va="center",
-                                      multialignment="left", family="monospace", fontsize=8, visible=False, zorder=10,
+        self.status_line = self.figure.text(0.16, 0.95, "", family="monospace", fontsize=9)
+        self.rate_text = self.figure.text(0.735, 0.62, "", va="top", family="monospace",
+                                          fontsize=8)
+        self.figure.text(0.735, 0.34, "keys: in ( ) on the buttons\ni: all controls",
+                         va="bottom", fontsize=8, color="0.35")
+        self._help = self.figure.text(0.43, 0.61, instructions(), ha="center", va="center",
+                                      multialignment="left", family="monospace", fontsize=8,
+                                      visible=False, zorder=10,
                                       bbox=dict(boxstyle="round", facecolor="white", alpha=0.92))
+        self.legend = None
+        self._update_legend()
 
         self.buttons = {}
-        height, gap = 0.058, 0.018
-        for row, (name, label, _, method, _) in enumerate(CONTROLS):
+        height, gap = 0.052, 0.0155
+        for row, (name, label, keys, method, _) in enumerate(CONTROLS):
             axes = self.figure.add_axes((0.01, 0.93 - row * (height + gap) - height, 0.13, height))
-            button = Button(axes, label)
+            button = Button(axes, button_label(label, keys))
             button.on_clicked(lambda event, method=method: getattr(self, method)())
             self.buttons[name] = button
         self._keys = {key: method for _, _, keys, method, _ in CONTROLS for key in keys}
         self.figure.canvas.mpl_connect("key_press_event", self._on_key)
 
         self.sliders = {}
-        for row, (field, label, low, high, log) in enumerate(SLIDERS):
+        self._slider_units = {}
+        for row, (field, label, low, high, unit, log) in enumerate(SLIDERS):
             axes = self.figure.add_axes((0.36, 0.25 - row * 0.042, 0.5, 0.03))
             value = getattr(self.params, field)
-            slider = Slider(axes, label, low, high, valinit=np.log10(value) if log else value)
-            slider.on_changed(lambda value, field=field, log=log:
-                              self._set_param(field, 10.0 ** value if log else value))
+            scale = np.log10 if log else float
+            slider = Slider(axes, label, scale(low), scale(high), valinit=scale(value))
+            slider.on_changed(lambda position, field=field: self._on_slider(field, position))
             self.sliders[field] = slider
+            self._slider_units[field] = (unit, log)
+            self._show_on_slider(field, value)
         self.figure.canvas.mpl_connect("close_event", lambda event: self._stop())
         self.redraw()
 
@@ -265,7 +308,28 @@ class Viewer:
         if self.sim is not None:
             self.sim.step(self.substeps_per_frame)
             self.time += self.substeps_per_frame * self.params.dt
+        self._record_frame()
         self.redraw()
+
+    def _record_frame(self) -> None:
+        """Note the wall-clock and simulated time of a frame, forgetting those past the window."""
+        now = self._clock()
+        frames = self._frames
+        frames.append((now, self.time))
+        # The oldest frame kept is the last one at or before the window's start.
+        while len(frames) > 2 and frames[1][0] <= now - RATE_WINDOW:
+            frames.popleft()
+
+    @property
+    def real_time_factor(self) -> tuple[float, float] | None:
+        """(simulated s per wall-clock s, over how many wall-clock s): measured between the
+        frames of the last RATE_WINDOW (the span is shorter at the start); None before two frames.
+        """
+        if len(self._frames) < 2:
+            return None
+        (wall_start, sim_start), (wall_end, sim_end) = self._frames[0], self._frames[-1]
+        span = wall_end - wall_start
+        return None if span <= 0 else ((sim_end - sim_start) / span, span)
 
     def faster(self) -> None:
         """Multiply the time step by TIME_STEP_FACTOR (the animation runs that much faster)."""
@@ -300,12 +364,41 @@ class Viewer:
         """Set the viscous drag per particle in N s/m."""
         self._set_param("drag", drag)
 
+    def set_slider(self, field: str, value: float) -> None:
+        """Move the slider of PhysicsParams `field` to `value`, in the unit the slider shows."""
+        _, log = self._slider_units[field]
+        self.sliders[field].set_val(np.log10(value) if log else value)
+
+    def slider_value(self, field: str) -> float:
+        """The value the slider of `field` shows and applies, in its unit (N/m for stiffness)."""
+        position = self.sliders[field].val
+        return 10.0 ** position if self._slider_units[field][1] else float(position)
+
+    def _on_slider(self, field: str, position: float) -> None:
+        self._set_param(field, self.slider_value(field))
+
     def _set_param(self, field: str, value: float) -> None:
         """Change one PhysicsParams field for the scene and the bodies created later."""
         self.params = self.params.replace(**{field: float(value)})
         if self.sim is not None:
             self.sim.update_params(**{field: float(value)})
+        self._show_on_slider(field, float(value))
         self.redraw()
+
+    def _show_on_slider(self, field: str, value: float) -> None:
+        """Put the slider of `field`, if it has one, at `value` and show the value in its unit."""
+        slider = self.sliders.get(field)
+        if slider is None:
+            return
+        unit, log = self._slider_units[field]
+        position = np.log10(value) if log else value
+        if slider.val != position:  # set by a method, not by the slider: move it, quietly
+            slider.eventson = False
+            try:
+                slider.set_val(position)
+            finally:
+                slider.eventson = True
+        slider.valtext.set_text(format_value(value, unit))
 
     # ------------------------------------------------------------------------------ drawing
     def bigger_masses(self) -> None:
@@ -333,6 +426,35 @@ class Viewer:
         self.renderer.style = STYLES[(STYLES.index(self.renderer.style) + 1) % len(STYLES)]
         self.redraw()
 
+    def toggle_spring_colors(self) -> str:
+        """Switch to the next spring colouring (by type, by strain); returns it."""
+        colorings = SPRING_COLORINGS
+        coloring = colorings[(colorings.index(self.renderer.spring_colors) + 1) % len(colorings)]
+        self.renderer.spring_colors = coloring
+        self._update_legend()
+        self.redraw()
+        return coloring
+
+    def _update_legend(self) -> None:
+        """The legend of what the spring colours show, for the renderer's current colouring."""
+        from matplotlib.lines import Line2D
+
+        if self.renderer.spring_colors == "type":
+            colors = SPRING_TYPE_COLORS[list(SpringType)]
+            labels = [f"{kind.name} ({SPRING_TYPE_ROLES[kind]})" for kind in SpringType]
+            title = "spring colours: type"
+        else:
+            limit = f"{100 * self.renderer.strain_range:.3g} %"
+            colors = strain_colors(np.array([-1.0, 0.0, 1.0]))
+            labels = [f"compressed {limit} or more", "at rest", f"stretched {limit} or more"]
+            title = "spring colours: strain"
+        if self.legend is not None:
+            self.legend.remove()
+        handles = [Line2D([], [], color=color, linewidth=2.5) for color in colors]
+        self.legend = self.figure.legend(handles, labels, title=title, loc="upper left",
+                                         bbox_to_anchor=(0.73, 0.92), fontsize=8,
+                                         title_fontsize=8, alignment="left", frameon=False)
+
     def toggle_instructions(self) -> bool:
         """Show or hide the list of controls; returns whether it is shown."""
         self._help.set_visible(not self._help.get_visible())
@@ -350,12 +472,16 @@ class Viewer:
             return
         positions = None if self.sim is None else self.sim.x[0]
         self._image.set_data(self.renderer.render(positions))
-        speed = self.substeps_per_frame * self.params.dt / self.frame_interval
         unstable = self.sim is not None and bool(self.sim.unstable[0])
-        self._status.set_text(
-            f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms ({speed:.3g}x real time)"
+        self.status_line.set_text(
+            f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms"
             f"   bodies: {len(self.bodies)}   particles: {self.num_particles}"
             + ("   UNSTABLE: clear (x) or lower the time step (-)" if unstable else ""))
+        rate = self.real_time_factor
+        self.rate_text.set_text(
+            "real-time factor: measuring" if rate is None else
+            f"real-time factor: {rate[0]:.2f}\n(simulated s per wall-clock s,\n"
+            f" measured over the last {rate[1]:.1f} s)")
         self.figure.canvas.draw_idle()
 
     def screenshot(self, path) -> Path:
@@ -428,6 +554,8 @@ def main(argv=None) -> None:
                                      epilog=instructions(),
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--style", choices=STYLES, default="springs", help="initial view style")
+    parser.add_argument("--spring-colors", choices=SPRING_COLORINGS, default="type",
+                        help="initial spring colouring: by type or by strain")
     parser.add_argument("--seed", type=int, default=0, help="seed for where new bodies appear")
     parser.add_argument("--headless-screenshot", type=Path, metavar="PATH",
                         help="without a display: add a cube and four cubes, simulate 1.5 s, "
@@ -437,7 +565,7 @@ def main(argv=None) -> None:
         import matplotlib
 
         matplotlib.use("Agg")
-        viewer = Viewer(style=args.style, seed=args.seed)
+        viewer = Viewer(style=args.style, seed=args.seed, spring_colors=args.spring_colors)
         viewer.add_cube()
         viewer.add_four_cubes()
         for _ in range(int(round(1.5 / FRAME_SECONDS))):
@@ -449,7 +577,7 @@ def main(argv=None) -> None:
     if problem is not None:
         print(problem, file=sys.stderr)
         raise SystemExit(1)
-    viewer = Viewer(style=args.style, seed=args.seed)
+    viewer = Viewer(style=args.style, seed=args.seed, spring_colors=args.spring_colors)
     viewer.add_cube()
     viewer.run()
 

@@ -11,9 +11,12 @@ import sys  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.backend_bases import KeyEvent, MouseEvent  # noqa: E402
+from matplotlib.colors import to_rgb  # noqa: E402
 
-from msenv.render.viewer import (CONTROLS, SIZE_FACTOR, TIME_STEP_FACTOR, Viewer,  # noqa: E402
-                                 instructions)
+from msenv.physics import SpringType  # noqa: E402
+from msenv.render.renderer import SPRING_TYPE_COLORS, strain_colors  # noqa: E402
+from msenv.render.viewer import (CONTROLS, RATE_WINDOW, SIZE_FACTOR, TIME_STEP_FACTOR,  # noqa: E402
+                                 Viewer, instructions)
 
 
 @pytest.fixture
@@ -23,13 +26,27 @@ def viewer():
     viewer.quit()
 
 
-def click(viewer, name):
-    """Press and release the mouse over the middle of a button, as a user would."""
-    axes = viewer.buttons[name].ax
-    x, y = axes.transAxes.transform((0.5, 0.5))
+class FakeClock:
+    """A wall clock that moves only when told to."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def click_at(viewer, axes, fraction):
+    """Press and release the mouse at (fraction, 0.5) of `axes`, as a user would."""
+    x, y = axes.transAxes.transform((fraction, 0.5))
     canvas = viewer.figure.canvas
     MouseEvent("button_press_event", canvas, x, y, button=1)._process()
     MouseEvent("button_release_event", canvas, x, y, button=1)._process()
+
+
+def click(viewer, name):
+    """Press and release the mouse over the middle of a button."""
+    click_at(viewer, viewer.buttons[name].ax, 0.5)
 
 
 def press(viewer, key):
@@ -99,15 +116,35 @@ def test_style_button_switches_the_view(viewer):
 
 def test_sliders_change_mass_and_spring_constants_of_the_simulation(viewer):
     viewer.add_cube()
-    viewer.sliders["mass"].set_val(2.5)
-    viewer.sliders["k_regular"].set_val(3.0)
-    viewer.sliders["k_face"].set_val(2.0)
-    viewer.sliders["k_diagonal"].set_val(4.0)
-    viewer.sliders["damping"].set_val(7.0)
-    viewer.sliders["drag"].set_val(0.5)
+    viewer.set_slider("mass", 2.5)
+    viewer.set_slider("k_regular", 1e3)
+    viewer.set_slider("k_face", 1e2)
+    viewer.set_slider("k_diagonal", 1e4)
+    viewer.set_slider("damping", 7.0)
+    viewer.set_slider("drag", 0.5)
     np.testing.assert_allclose(viewer.sim.mass, [2.5])
     np.testing.assert_allclose(viewer.sim.stiffness, [[1e3, 1e2, 1e4]])
-    assert viewer.sim.params.damping == 7.0 and viewer.sim.params.drag == 0.5
+    assert viewer.sim.params.damping == pytest.approx(7.0)
+    assert viewer.sim.params.drag == pytest.approx(0.5)
+
+
+def test_stiffness_sliders_show_the_applied_value_in_newtons_per_metre(viewer):
+    viewer.add_cube()
+    assert viewer.sliders["k_regular"].valtext.get_text() == "2,000 N/m"  # the default
+    # The track spans 10 to 100,000 N/m on a log scale: three quarters along is 10,000 N/m.
+    click_at(viewer, viewer.sliders["k_regular"].ax, 0.75)
+    applied = viewer.sim.stiffness[0, SpringType.REGULAR]
+    assert applied == pytest.approx(1e4, rel=0.02)
+    assert viewer.sliders["k_regular"].valtext.get_text() == f"{applied:,.0f} N/m"
+    assert viewer.slider_value("k_regular") == pytest.approx(applied)
+
+
+def test_sliders_follow_values_set_by_methods(viewer):
+    viewer.set_stiffness(k_face=500.0)
+    viewer.set_mass(3.0)
+    assert viewer.sliders["k_face"].valtext.get_text() == "500 N/m"
+    assert viewer.slider_value("k_face") == pytest.approx(500.0)
+    assert viewer.sliders["mass"].valtext.get_text() == "3 kg"
 
 
 def test_methods_change_mass_and_spring_constants(viewer):
@@ -126,6 +163,62 @@ def test_stepping_advances_the_physics(viewer):
     assert viewer.time == pytest.approx(5 * viewer.substeps_per_frame * viewer.params.dt)
     assert viewer.sim.time[0] > 0
     assert viewer.sim.centroid()[0, 1] < height
+
+
+def test_every_button_shows_its_key(viewer):
+    for name, label, keys, _, _ in CONTROLS:
+        assert viewer.buttons[name].label.get_text() == f"{label} ({keys[0]})"
+
+
+def legend_entries(viewer):
+    """(labels, RGB colours) of the spring-colour legend."""
+    labels = [text.get_text() for text in viewer.legend.get_texts()]
+    colors = [to_rgb(handle.get_color()) for handle in viewer.legend.legend_handles]
+    return labels, np.array(colors)
+
+
+def test_legend_names_the_spring_type_colours(viewer):
+    labels, colors = legend_entries(viewer)
+    assert [label.split()[0] for label in labels] == ["REGULAR", "FACE", "DIAGONAL"]
+    np.testing.assert_allclose(colors, SPRING_TYPE_COLORS[list(SpringType)])
+    assert "type" in viewer.legend.get_title().get_text()
+
+
+def test_strain_colouring_has_its_own_legend(viewer):
+    press(viewer, "s")
+    assert viewer.renderer.spring_colors == "strain"
+    labels, colors = legend_entries(viewer)
+    assert labels == ["compressed 20 % or more", "at rest", "stretched 20 % or more"]
+    np.testing.assert_allclose(colors, strain_colors(np.array([-1.0, 0.0, 1.0])))
+    click(viewer, "colors")
+    assert viewer.renderer.spring_colors == "type"
+    assert legend_entries(viewer)[0][0].startswith("REGULAR")
+
+
+def test_real_time_factor_is_measured_over_the_recent_window():
+    clock = FakeClock()
+    viewer = Viewer(frame_size=(160, 120), clock=clock)
+    try:
+        viewer.add_cube()
+        assert viewer.real_time_factor is None
+        assert "measuring" in viewer.rate_text.get_text()
+        frame_time = viewer.substeps_per_frame * viewer.params.dt  # simulated s per frame
+        for _ in range(20):  # half real time: each frame takes twice its simulated time
+            clock.now += 2 * frame_time
+            viewer.step()
+        factor, span = viewer.real_time_factor
+        assert factor == pytest.approx(0.5)
+        assert RATE_WINDOW <= span < RATE_WINDOW + 2 * frame_time + 1e-9
+        text = viewer.rate_text.get_text()
+        assert "real-time factor: 0.50" in text and "simulated s per wall-clock s" in text
+        assert f"last {span:.1f} s" in text
+        for _ in range(10):  # now a quarter of real time: the older frames leave the window
+            clock.now += 4 * frame_time
+            viewer.step()
+        assert viewer.real_time_factor[0] == pytest.approx(0.25)
+        assert "real-time factor: 0.25" in viewer.rate_text.get_text()
+    finally:
+        viewer.quit()
 
 
 def test_viewer_without_a_display_says_what_is_missing_and_fails():
