@@ -15,6 +15,14 @@ def test_zoo_config_covers_both_tasks():
         "msenv/HoldHeight-v0", "msenv/SoftLanding-v0"}
 
 
+def test_rl_zoo3_enjoy_starts():
+    # rl_zoo3.enjoy imports requests (through rl_zoo3.load_from_hub) without declaring it.
+    pytest.importorskip("rl_zoo3")
+    done = subprocess.run([sys.executable, "-m", "rl_zoo3.enjoy", "--help"], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
 def test_rl_zoo3_trains_from_the_zoo_config(tmp_path):
     pytest.importorskip("rl_zoo3")
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env",
