@@ -36,8 +36,11 @@ class EnvConfig:
 @dataclass
 class NormalizeConfig:
     observation: bool = True
+    """normalize observations by running mean and std (SB3's VecNormalize norm_obs)"""
     reward: bool = True
+    """scale rewards by the running std of the discounted return (VecNormalize norm_reward)"""
     clip_observation: float = 10.0
+    """bound of the normalized observations, in standard deviations"""
 
 
 @dataclass
@@ -55,23 +58,34 @@ class EvalConfig:
 @dataclass
 class PolicyConfig:
     net_arch: list = field(default_factory=lambda: [64, 64])
+    """hidden layer widths of the policy and value networks"""
     activation: str = "tanh"
+    """activation of the hidden layers: tanh, relu, elu or leaky_relu"""
     log_std_init: float | None = None
+    """initial log standard deviation of the Gaussian actions (None: SB3's default)"""
 
 
 @dataclass
 class TrainConfig:
     env: EnvConfig
+    """the environment and its batch"""
     algo: str
+    """the stable-baselines3 algorithm: PPO or SAC"""
     total_timesteps: int
+    """env steps to train for, summed over the batch"""
     seed: int = 0
+    """seed of the training envs and the networks"""
     normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
+    """observation and reward normalization"""
     eval: EvalConfig = field(default_factory=EvalConfig)
+    """periodic and final deterministic evaluation"""
     policy: PolicyConfig = field(default_factory=PolicyConfig)
+    """the networks of the policy"""
     hyperparameters: dict = field(default_factory=dict)
     """keyword arguments of the stable-baselines3 algorithm class"""
 
     def to_dict(self) -> dict:
+        """The config as plain data (what config.yaml of a run holds)."""
         return dataclasses.asdict(self)
 
 

@@ -3,7 +3,7 @@ env:
   id: msenv/HoldHeight-v0
   num_envs: 32
 algo: PPO
-total_timesteps: 800000   # seed 0 reaches 100 % success by 600,000 (2 ms x 10 substeps)
+total_timesteps: 800000   # a margin over the 600,000 that seed 0 needs for 100 % success
 seed: 0
 normalize: {observation: true, reward: true}
 eval: {episodes: 32, seed: 10000, freq: 100000, periodic_episodes: 16}

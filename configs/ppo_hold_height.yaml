@@ -3,7 +3,7 @@ env:
   id: msenv/HoldHeight-v0
   num_envs: 32
 algo: PPO
-total_timesteps: 2000000   # 1M left seed 2 at 40 % success (seeds 0, 1 converged by 600k)
+total_timesteps: 2000000   # 1M is too few for every seed: some converge late
 seed: 0
 normalize: {observation: true, reward: true}
 eval: {episodes: 100, seed: 10000, freq: 250000, periodic_episodes: 32}

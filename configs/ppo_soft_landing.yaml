@@ -3,7 +3,7 @@ env:
   id: msenv/SoftLanding-v0
   num_envs: 32
 algo: PPO
-total_timesteps: 3000000   # still rising at 1.5M (1.22-1.27 in evaluation)
+total_timesteps: 3000000   # the evaluation return still rises at half of it
 seed: 0
 normalize: {observation: true, reward: true}
 eval: {episodes: 100, seed: 10000, freq: 250000, periodic_episodes: 32}
