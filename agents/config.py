@@ -1,14 +1,18 @@
 """Training configs: YAML files in configs/, loaded strictly into typed dataclasses.
 
-An unknown key, a missing required value, a wrong type or a bad value raises `ConfigError`
-naming the key and the file. The algorithm's hyperparameters are checked against the
-signature of the stable-baselines3 class they are passed to.
+An unknown key, a key given twice, a missing required value, a wrong type or a bad value
+raises `ConfigError` naming the key and the file, in one line. The algorithm's
+hyperparameters are checked against the signature of the stable-baselines3 class they are
+passed to, and the env's keyword arguments by building the env once.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import inspect
+import re
+import sys
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,8 +23,76 @@ ALGOS = ("PPO", "SAC")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 
 
-class ConfigError(ValueError):
+class UsageError(ValueError):
+    """An error in what the user asked for (a config, a run directory), said in one line."""
+
+
+class ConfigError(UsageError):
     """A config that cannot be used, with the file and key that are wrong."""
+
+
+@contextlib.contextmanager
+def usage_errors(prog: str):
+    """Turn a `UsageError` into one line on stderr and exit status 2 (argparse's usage status)."""
+    try:
+        yield
+    except UsageError as error:
+        print(f"{prog}: error: {' '.join(str(error).splitlines())}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+# ------------------------------------------------------------------------------------- YAML
+class DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A mapping that gives a key twice; `key` is its dotted path."""
+
+    def __init__(self, key: str, mark):
+        super().__init__(problem=f"duplicate key '{key}'", problem_mark=mark)
+        self.key = key
+
+
+class StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a key given twice in one mapping is an error.
+
+    The safe loader keeps the last value silently, so a typo'd copy of a key would win.
+    """
+
+    def construct_document(self, node):
+        _reject_duplicate_keys(node, "")
+        return super().construct_document(node)
+
+
+def _reject_duplicate_keys(node, prefix: str) -> None:
+    if isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            _reject_duplicate_keys(item, f"{prefix}[{index}].")
+    if not isinstance(node, yaml.MappingNode):
+        return
+    seen = set()
+    for key_node, value_node in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):  # a list or mapping as a key
+            _reject_duplicate_keys(value_node, f"{prefix}<{key_node.tag}>.")
+            continue
+        name = f"{prefix}{key_node.value}"
+        if (key_node.tag, key_node.value) in seen:
+            raise DuplicateKeyError(name, key_node.start_mark)
+        seen.add((key_node.tag, key_node.value))
+        _reject_duplicate_keys(value_node, name + ".")
+
+
+def read_yaml(text: str):
+    """The YAML document in `text`, read by `StrictLoader` (safe, no duplicate keys)."""
+    return yaml.load(text, Loader=StrictLoader)
+
+
+def _yaml_problem(error: yaml.YAMLError) -> str:
+    """One line for a YAML error: its problem and where (PyYAML's own text spans lines)."""
+    if isinstance(error, DuplicateKeyError):
+        return f"{error.problem} (line {error.problem_mark.line + 1})"
+    if isinstance(error, yaml.MarkedYAMLError) and error.problem_mark is not None:
+        mark = error.problem_mark
+        return (f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: "
+                f"{error.problem}")
+    return f"invalid YAML: {' '.join(str(error).split())}"
 
 
 @dataclass
@@ -94,16 +166,21 @@ def load_config(path, overrides: dict | None = None) -> TrainConfig:
     """Load and check the YAML config at `path`; `overrides` maps dotted keys to values."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise ConfigError(f"{path}: cannot read the config: {error}") from error
+        data = read_yaml(path.read_text())
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read the config: {error.strerror or error}") from error
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: {_yaml_problem(error)}") from error
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the config must be a mapping, got {type(data).__name__}")
     for dotted, value in (overrides or {}).items():
         node = data
         *parents, last = dotted.split(".")
-        for key in parents:
+        for depth, key in enumerate(parents):
             node = node.setdefault(key, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{path}: cannot set '{dotted}': "
+                                  f"'{'.'.join(parents[:depth + 1])}' is not a mapping")
         node[last] = value
     return from_dict(data, str(path))
 
@@ -188,6 +265,30 @@ def _check(config: TrainConfig, source: str) -> None:
 
     if config.env.id not in gym.registry:
         bad("env.id", f"is not a registered environment id: {config.env.id!r}")
+    _check_env_kwargs(config, source)
+
+
+def _check_env_kwargs(config: TrainConfig, source: str) -> None:
+    """Build the env once: it rejects an unknown keyword (TypeError) or a bad value (ValueError)."""
+    import gymnasium as gym
+
+    try:
+        gym.make(config.env.id, **config.env.kwargs).close()
+    except (TypeError, ValueError) as error:
+        # Gymnasium appends the creator and all kwargs to a TypeError; the first part says it.
+        reason = str(error).split(" was raised from the environment creator")[0]
+        name = _argument_named(reason, config.env.kwargs)
+        key = "env.kwargs" if name is None else f"env.kwargs.{name}"
+        raise ConfigError(f"{source}: '{key}' is rejected by {config.env.id}: {reason}") from error
+
+
+def _argument_named(message: str, kwargs: dict) -> str | None:
+    """The one keyword of `kwargs` that an error message names, if it names exactly one."""
+    quoted = re.search(r"keyword argument '(\w+)'", message)
+    if quoted and quoted.group(1) in kwargs:
+        return quoted.group(1)
+    named = [key for key in kwargs if re.search(rf"\b{re.escape(str(key))}\b", message)]
+    return named[0] if len(named) == 1 else None
 
 
 # SB3 arguments the trainer sets itself.

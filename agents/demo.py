@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agents.config import load_config
+from agents.config import load_config, usage_errors
 from agents.heuristics import episode_returns, hold_height_pd, random_policy
 from agents.train import train
 
@@ -18,14 +18,17 @@ CONFIG = Path(__file__).resolve().parent.parent / "configs" / "demo.yaml"
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", type=Path, default=Path("runs/demo"))
+    parser = argparse.ArgumentParser(prog="msenv-demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("runs/demo"),
+                        help="run directory (default runs/demo)")
     parser.add_argument("--timesteps", type=int, help="override the demo's total_timesteps")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     overrides = {} if args.timesteps is None else {"total_timesteps": args.timesteps}
-    config = load_config(CONFIG, overrides)
-    result = train(config, args.out, progress_bar=not args.no_progress)
+    with usage_errors(parser.prog):
+        config = load_config(CONFIG, overrides)
+        result = train(config, args.out, progress_bar=not args.no_progress)
     seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
     pd, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
     rand, rand_success = episode_returns(random_policy(3), seeds, config.env.id)

@@ -2,6 +2,7 @@
 
 With the run's own evaluation seed and episode count (the defaults) this reproduces the
 run's eval.json exactly; --seed and --episodes evaluate on other drops or targets.
+A bad config is reported in one line, with exit status 2.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from agents.config import algorithm, load_config
+from agents.config import algorithm, load_config, usage_errors
 from agents.train import evaluate
 
 
@@ -42,10 +43,14 @@ def main(argv=None) -> None:
     parser.add_argument("--episodes", type=int, help="default: the run's eval.episodes")
     parser.add_argument("--seed", type=int, help="first seed (default: the run's eval.seed)")
     args = parser.parse_args(argv)
-    result = evaluate_run(args.run_dir, args.episodes, args.seed)
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    with usage_errors(parser.prog):
+        result = evaluate_run(args.run_dir, args.episodes, args.seed)
     print(json.dumps(result, indent=2))
-    saved = json.loads((args.run_dir / "eval.json").read_text())
-    if result["seed"] == saved["seed"] and result["episodes"] == saved["episodes"]:
+    path = args.run_dir / "eval.json"
+    saved = json.loads(path.read_text()) if path.is_file() else {}
+    if result["seed"] == saved.get("seed") and result["episodes"] == saved.get("episodes"):
         same = all(result[k] == saved[k] for k in ("mean_return", "std_return", "success_rate"))
         print("reproduces eval.json" if same else "DIFFERS from eval.json")
 

@@ -5,6 +5,7 @@ resolved config), model.zip, vecnormalize.pkl (normalization statistics), monito
 training episode), evaluations.json (the periodic evaluations), eval.json (the final one),
 curve.png (the learning curve) and policy.gif (the trained policy, one episode).
 `--resume RUN_DIR` continues a run from its directory, keeping its step count.
+A bad config is reported in one line, with exit status 2.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from agents.config import TrainConfig, algorithm, from_dict, load_config, policy_kwargs
+from agents.config import (TrainConfig, algorithm, from_dict, load_config, policy_kwargs,
+                           read_yaml, usage_errors)
 from agents.rollout import first_episodes
 
 
@@ -183,7 +185,7 @@ def plot_curve(run_dir) -> Path:
     if history:
         axes.plot([h["timesteps"] for h in history], [h["mean_return"] for h in history], "o-",
                   label="deterministic evaluation")
-    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    config = read_yaml((run_dir / "config.yaml").read_text())
     axes.set_title(f"{config['algo']} on {config['env']['id']} (seed {config['seed']})")
     axes.set_xlabel("timesteps")
     axes.set_ylabel("episode return")
@@ -225,7 +227,10 @@ def _parse_override(text: str):
     key, _, value = text.partition("=")
     if not key or not _:
         raise argparse.ArgumentTypeError(f"--set expects KEY=VALUE, got {text!r}")
-    return key, yaml.safe_load(value)
+    try:
+        return key, read_yaml(value)
+    except yaml.YAMLError as error:
+        raise argparse.ArgumentTypeError(f"--set {key}: not a YAML value: {value!r}") from error
 
 
 def main(argv=None) -> None:
@@ -248,14 +253,15 @@ def main(argv=None) -> None:
         overrides["total_timesteps"] = args.timesteps
     if args.seed is not None:
         overrides["seed"] = args.seed
-    if args.resume is not None:
-        config = load_config(args.resume / "config.yaml", overrides)
-        run_dir = args.resume
-    else:
-        if args.config is None:
-            parser.error("a CONFIG file or --resume RUN_DIR is required")
-        config = load_config(args.config, overrides)
-        run_dir = args.out or Path("runs") / f"{args.config.stem}-seed{config.seed}"
+    if args.resume is None and args.config is None:
+        parser.error("a CONFIG file or --resume RUN_DIR is required")
+    with usage_errors(parser.prog):
+        if args.resume is not None:
+            config = load_config(args.resume / "config.yaml", overrides)
+            run_dir = args.resume
+        else:
+            config = load_config(args.config, overrides)
+            run_dir = args.out or Path("runs") / f"{args.config.stem}-seed{config.seed}"
     result = train(config, run_dir, resume=args.resume is not None,
                    progress_bar=not args.no_progress, extra_timesteps=args.timesteps,
                    gif=not args.no_gif)

@@ -63,3 +63,70 @@ def test_overrides_replace_dotted_keys():
 def test_from_dict_round_trips_the_resolved_config():
     config = load_config(CONFIGS[0])
     assert from_dict(config.to_dict()) == config
+
+
+@pytest.mark.parametrize("text, key, line", [
+    ("env:\n  id: msenv/HoldHeight-v0\n  num_envs: 4\n  num_envs: 8\n", "env.num_envs", 4),
+    ("seed: 1\nalgo: PPO\nseed: 2\n", "seed", 3),
+    ("env:\n  kwargs: {mass: 1.0, mass: 2.0}\n", "env.kwargs.mass", 2),
+])
+def test_a_key_given_twice_is_an_error_naming_it_and_its_line(tmp_path, text, key, line):
+    path = tmp_path / "twice.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    assert str(error.value) == f"{path}: duplicate key '{key}' (line {line})"
+
+
+def test_invalid_yaml_is_reported_in_one_line_with_its_position(tmp_path):
+    path = _write(tmp_path, _valid())
+    path.write_text(path.read_text().replace("algo: PPO", "algo: [PPO"))
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: invalid YAML at line ") and "\n" not in message
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    ({"mas": 1.0}, "env.kwargs.mas"),          # unknown keyword (TypeError from the env)
+    ({"mass": -1.0}, "env.kwargs.mass"),       # bad value (ValueError from the env)
+    ({"dt": 0.002, "substeps": 0}, "env.kwargs.substeps"),
+])
+def test_a_bad_env_keyword_names_the_file_and_the_key_when_loaded(tmp_path, kwargs, key):
+    data = _valid()
+    data["env"]["kwargs"] = kwargs
+    path = _write(tmp_path, data)
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: '{key}' is rejected by {data['env']['id']}: ")
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize("command", ["train", "demo", "eval"])
+def test_commands_report_a_config_error_in_one_line_with_status_2(tmp_path, capsys, command):
+    from agents import demo, evaluate, train
+
+    data = _valid()
+    data["env"]["kwargs"] = {"mas": 1.0}
+    path = _write(tmp_path, data)
+    run = tmp_path / "run"
+    if command == "train":
+        argv, main, key = [str(path), "--out", str(run)], train.main, "env.kwargs.mas"
+    elif command == "demo":
+        argv, main, key = ["--timesteps", "0", "--out", str(run)], demo.main, "total_timesteps"
+    else:  # a run directory whose config.yaml has been broken
+        run.mkdir()
+        for name in ("model.zip", "vecnormalize.pkl"):
+            (run / name).write_bytes(b"")
+        (run / "config.yaml").write_text(path.read_text())
+        path = run / "config.yaml"
+        argv, main, key = [str(run)], evaluate.main, "env.kwargs.mas"
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and f"'{key}'" in lines[0]
+    assert (str(path) if command != "demo" else "demo.yaml") in lines[0]
+    if command != "eval":
+        assert not run.exists(), "the run directory was created before the config was checked"

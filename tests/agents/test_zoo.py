@@ -5,14 +5,14 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
+
+from agents.config import read_yaml
 
 ZOO = Path(__file__).resolve().parents[2] / "configs" / "zoo" / "ppo.yml"
 
 
 def test_zoo_config_covers_both_tasks():
-    assert set(yaml.load(ZOO.read_text(), Loader=yaml.UnsafeLoader)) == {
-        "msenv/HoldHeight-v0", "msenv/SoftLanding-v0"}
+    assert set(read_yaml(ZOO.read_text())) == {"msenv/HoldHeight-v0", "msenv/SoftLanding-v0"}
 
 
 def test_rl_zoo3_enjoy_starts():
