@@ -3,6 +3,8 @@
 Writes the run directory runs/demo (config, model, normalization statistics, monitor log,
 eval.json, curve.png, policy.gif) and compares the agent with the PD controller and random
 actions on the same evaluation episodes.
+Running the demo again replaces its previous run directory (only a run's directory: one with a
+config.yaml).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ def main(argv=None) -> None:
     overrides = {} if args.timesteps is None else {"total_timesteps": args.timesteps}
     with usage_errors(parser.prog):
         config = load_config(CONFIG, overrides)
-        result = train(config, args.out, progress_bar=not args.no_progress)
+        result = train(config, args.out, progress_bar=not args.no_progress, overwrite=True)
     seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
     pd, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
     rand, rand_success = episode_returns(random_policy(3), seeds, config.env.id)

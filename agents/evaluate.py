@@ -2,7 +2,7 @@
 
 With the run's own evaluation seed and episode count (the defaults) this reproduces the
 run's eval.json exactly; --seed and --episodes evaluate on other drops or targets.
-A bad config is reported in one line, with exit status 2.
+A missing or bad run directory or config is reported in one line, with exit status 2.
 """
 
 from __future__ import annotations
@@ -12,7 +12,10 @@ import json
 from pathlib import Path
 
 from agents.config import algorithm, load_config, usage_errors
-from agents.train import evaluate
+from agents.train import RunDirectoryError, evaluate
+
+RUN_FILES = ("config.yaml", "model.zip", "vecnormalize.pkl")
+"""what a run directory needs to be evaluated"""
 
 
 def load_run(run_dir):
@@ -22,6 +25,10 @@ def load_run(run_dir):
     from msenv.sb3 import make_vec_env
 
     run_dir = Path(run_dir)
+    missing = [name for name in RUN_FILES if not (run_dir / name).is_file()]
+    if missing:
+        raise RunDirectoryError(f"{run_dir}: no {missing[0]} (not the directory of a finished "
+                                f"msenv-train run)")
     config = load_config(run_dir / "config.yaml")
     model = algorithm(config.algo).load(run_dir / "model.zip", device="cpu")
     normalizer = VecNormalize.load(str(run_dir / "vecnormalize.pkl"),

@@ -71,8 +71,8 @@ def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict,
     for seed in seeds:
         run_dir = runs / f"{config_name}-seed{seed}"
         config = load_config(config_path, {"seed": seed})
-        if train:
-            train_run(config, run_dir, progress_bar=False)
+        if train:  # a fresh run: its previous directory, if any, is replaced
+            train_run(config, run_dir, progress_bar=False, overwrite=True)
         config, model, normalizer = load_run(run_dir)
         result = evaluate(model, config, normalizer, len(EVAL_SEEDS), EVAL_SEEDS[0],
                           per_episode=True)

@@ -4,23 +4,32 @@ The run directory (--out, default runs/<config name>-seed<seed>) gets: config.ya
 resolved config), model.zip, vecnormalize.pkl (normalization statistics), monitor.csv (every
 training episode), evaluations.json (the periodic evaluations), eval.json (the final one),
 curve.png (the learning curve) and policy.gif (the trained policy, one episode).
-`--resume RUN_DIR` continues a run from its directory, keeping its step count.
-A bad config is reported in one line, with exit status 2.
+A new run needs an empty or new run directory: --overwrite clears a previous run's
+directory first, and `--resume RUN_DIR` continues a run from its directory, keeping its
+step count. A bad config or run directory is reported in one line, with exit status 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from agents.config import (TrainConfig, algorithm, from_dict, load_config, policy_kwargs,
-                           read_yaml, usage_errors)
+from agents.config import (TrainConfig, UsageError, algorithm, from_dict, load_config,
+                           policy_kwargs, read_yaml, usage_errors)
 from agents.rollout import first_episodes
+
+RESUME_FILES = ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.json")
+"""what a run directory needs to be resumed (a finished run of msenv-train)"""
+
+
+class RunDirectoryError(UsageError):
+    """A run directory that cannot be used as asked (not empty, not a run)."""
 
 
 # ------------------------------------------------------------------------------- evaluation
@@ -105,15 +114,55 @@ def _tensorboard(run_dir: Path):
     return str(run_dir / "tb")
 
 
+def prepare_run_dir(run_dir, resume: bool = False, overwrite: bool = False) -> Path:
+    """Check `run_dir` for a new run (empty or new; cleared first with overwrite) or a resumed one.
+
+    A new run never shares its directory with an old one: the learning curve reads every
+    monitor file there, and an old policy.gif would outlive a run with gif=False.
+    """
+    run_dir = Path(run_dir)
+    if resume and overwrite:
+        raise RunDirectoryError(f"{run_dir}: resume and overwrite exclude each other")
+    if resume:
+        missing = [name for name in RESUME_FILES if not (run_dir / name).is_file()]
+        if missing:
+            raise RunDirectoryError(f"{run_dir}: cannot resume: no {missing[0]} (not the "
+                                    f"directory of a finished msenv-train run)")
+        return run_dir
+    if run_dir.exists() and not run_dir.is_dir():
+        raise RunDirectoryError(f"{run_dir}: the run directory exists and is not a directory")
+    if run_dir.is_dir() and any(run_dir.iterdir()):
+        # A safeguard for a mistyped --out: only a previous run's directory is ever cleared.
+        if not (run_dir / "config.yaml").is_file():
+            raise RunDirectoryError(f"{run_dir}: the run directory is not empty and holds no "
+                                    f"run (no config.yaml); choose another --out")
+        if not overwrite:
+            raise RunDirectoryError(f"{run_dir}: the run directory holds a previous run "
+                                    f"(--overwrite clears it for a new run; --resume {run_dir} "
+                                    f"continues that run)")
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    return run_dir
+
+
+def _write_config(config: TrainConfig, run_dir: Path) -> None:
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(config.to_dict(), sort_keys=False))
+
+
 def train(config: TrainConfig, run_dir, resume: bool = False, progress_bar: bool = True,
-          extra_timesteps: int | None = None, gif: bool = True) -> dict:
-    """Train (or with resume=True continue) the run in `run_dir`; returns eval.json's dict."""
+          extra_timesteps: int | None = None, gif: bool = True, overwrite: bool = False) -> dict:
+    """Train (or with resume=True continue) the run in `run_dir`; returns eval.json's dict.
+
+    A new run needs `run_dir` empty or absent; overwrite=True clears a previous run's
+    directory first (`prepare_run_dir`). Raises RunDirectoryError before any training.
+    """
+    run_dir = prepare_run_dir(run_dir, resume, overwrite)
+    if not resume:
+        _write_config(config, run_dir)  # first, so that even a failed run's directory is a run's
     import torch
 
     # Small MLPs on a CPU: one thread is as fast, and leaves the other cores to the physics.
     torch.set_num_threads(1)
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
     algo_class = algorithm(config.algo)
     history = []
     if resume:
@@ -131,7 +180,7 @@ def train(config: TrainConfig, run_dir, resume: bool = False, progress_bar: bool
                            policy_kwargs=policy_kwargs(config), **config.hyperparameters)
         timesteps = config.total_timesteps
         wall_before = 0.0
-    (run_dir / "config.yaml").write_text(yaml.safe_dump(config.to_dict(), sort_keys=False))
+    _write_config(config, run_dir)
 
     start = time.perf_counter()
     model.learn(timesteps, callback=_callback(config, run_dir, history),
@@ -236,7 +285,8 @@ def _parse_override(text: str):
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(prog="msenv-train", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("config", nargs="?", type=Path, help="a YAML file of configs/")
+    parser.add_argument("config", nargs="?", type=Path, metavar="CONFIG",
+                        help="a YAML file of configs/")
     parser.add_argument("--out", type=Path, help="run directory (default runs/<name>-seed<seed>)")
     parser.add_argument("--timesteps", type=int, help="override total_timesteps")
     parser.add_argument("--seed", type=int, help="override seed")
@@ -244,27 +294,32 @@ def main(argv=None) -> None:
                         metavar="KEY=VALUE", help="override a config key, e.g. env.num_envs=8")
     parser.add_argument("--resume", type=Path, metavar="RUN_DIR",
                         help="continue the run in RUN_DIR (for --timesteps more steps)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="clear the run directory of a previous run first")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-gif", action="store_true", help="skip policy.gif")
     args = parser.parse_args(argv)
+    if args.resume is None and args.config is None:
+        parser.error("a CONFIG or --resume RUN_DIR is required")
+    if args.resume is not None and (args.config is not None or args.overwrite):
+        parser.error("--resume RUN_DIR takes its run's config, and clears nothing: "
+                     "give no CONFIG and no --overwrite with it")
 
     overrides = dict(args.set)
     if args.timesteps is not None:
         overrides["total_timesteps"] = args.timesteps
     if args.seed is not None:
         overrides["seed"] = args.seed
-    if args.resume is None and args.config is None:
-        parser.error("a CONFIG file or --resume RUN_DIR is required")
     with usage_errors(parser.prog):
         if args.resume is not None:
-            config = load_config(args.resume / "config.yaml", overrides)
-            run_dir = args.resume
+            run_dir = prepare_run_dir(args.resume, resume=True)
+            config = load_config(run_dir / "config.yaml", overrides)
         else:
             config = load_config(args.config, overrides)
             run_dir = args.out or Path("runs") / f"{args.config.stem}-seed{config.seed}"
-    result = train(config, run_dir, resume=args.resume is not None,
-                   progress_bar=not args.no_progress, extra_timesteps=args.timesteps,
-                   gif=not args.no_gif)
+        result = train(config, run_dir, resume=args.resume is not None,
+                       progress_bar=not args.no_progress, extra_timesteps=args.timesteps,
+                       gif=not args.no_gif, overwrite=args.overwrite)
     print(json.dumps(result, indent=2))
     print(f"wrote {run_dir}")
 
