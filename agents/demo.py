@@ -2,7 +2,7 @@
 
 Writes the run directory runs/demo (config, model, normalization statistics, monitor log,
 eval.json, curve.png, policy.gif) and compares the agent with the PD controller and random
-actions on the same evaluation episodes.
+actions on the same evaluation episodes; curve.png shows their mean returns as reference lines.
 Running the demo again replaces its previous run directory (only a run's directory: one with a
 config.yaml).
 """
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from agents.config import load_config, usage_errors
 from agents.heuristics import episode_returns, hold_height_pd, random_policy
-from agents.train import train
+from agents.train import plot_curve, train
 
 CONFIG = Path(__file__).resolve().parent.parent / "configs" / "demo.yaml"
 
@@ -34,6 +34,7 @@ def main(argv=None) -> None:
     seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
     pd, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
     rand, rand_success = episode_returns(random_policy(3), seeds, config.env.id)
+    plot_curve(args.out, references={"PD controller": pd.mean(), "random actions": rand.mean()})
     print(f"\n{config.env.id}, {config.eval.episodes} evaluation episodes (return, success):")
     print(f"  PPO, {result['timesteps']:,} steps in {result['train_wall_s']:.0f} s: "
           f"{result['mean_return']:.3f}, {100 * result['success_rate']:.0f} %")

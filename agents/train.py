@@ -215,8 +215,20 @@ def read_monitor(run_dir) -> tuple[np.ndarray, np.ndarray]:
     return np.cumsum(lengths), returns
 
 
-def plot_curve(run_dir) -> Path:
-    """curve.png: training episode returns (rolling mean) and the periodic evaluations."""
+def plot_curve(run_dir, references: dict | None = None) -> Path:
+    """curve.png: training episode returns (rolling mean), the periodic evaluations, and
+    `references` (label -> mean return, e.g. a heuristic controller's) as horizontal lines."""
+    import matplotlib.pyplot as plt
+
+    figure = curve_figure(run_dir, references)
+    out = Path(run_dir) / "curve.png"
+    figure.savefig(out, dpi=100)
+    plt.close(figure)
+    return out
+
+
+def curve_figure(run_dir, references: dict | None = None):
+    """The matplotlib Figure of `plot_curve` (closing it is the caller's)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -234,6 +246,9 @@ def plot_curve(run_dir) -> Path:
     if history:
         axes.plot([h["timesteps"] for h in history], [h["mean_return"] for h in history], "o-",
                   label="deterministic evaluation")
+    for k, (label, value) in enumerate((references or {}).items()):
+        axes.axhline(float(value), color=f"C{k + 2}", linestyle="--", linewidth=1,
+                     label=f"{label} ({float(value):.2f})")
     config = read_yaml((run_dir / "config.yaml").read_text())
     axes.set_title(f"{config['algo']} on {config['env']['id']} (seed {config['seed']})")
     axes.set_xlabel("timesteps")
@@ -241,10 +256,7 @@ def plot_curve(run_dir) -> Path:
     if axes.get_legend_handles_labels()[0]:
         axes.legend(fontsize=8)
     figure.tight_layout()
-    out = run_dir / "curve.png"
-    figure.savefig(out, dpi=100)
-    plt.close(figure)
-    return out
+    return figure
 
 
 def write_policy_gif(model, config: TrainConfig, normalizer, path, seed: int | None = None,

@@ -54,13 +54,26 @@ def test_resume_continues_the_step_count(tmp_path, capsys):
     assert "reproduces eval.json" in capsys.readouterr().out
 
 
-def test_demo_trains_and_writes_its_run_directory(tmp_path, capsys):
+def test_demo_trains_and_writes_its_run_directory(tmp_path, capsys, monkeypatch):
     from agents import demo
 
+    drawn = []
+    original = demo.plot_curve
+
+    def plot_curve(run_dir, references=None):
+        drawn.append(references)
+        return original(run_dir, references)
+
+    monkeypatch.setattr(demo, "plot_curve", plot_curve)
     demo.main(["--timesteps", "512", "--out", str(tmp_path / "demo"), "--no-progress"])
     for name in RUN_FILES:
         assert (tmp_path / "demo" / name).stat().st_size > 0, name
-    assert "PD controller" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "PD controller" in out
+    # curve.png is drawn again with the printed mean returns of the two baselines
+    assert list(drawn[-1]) == ["PD controller", "random actions"]
+    for value in drawn[-1].values():
+        assert f" {value:.3f}, " in out
 
 
 def test_demo_replaces_its_previous_run_directory(tmp_path):
@@ -72,6 +85,21 @@ def test_demo_replaces_its_previous_run_directory(tmp_path):
     (run / "resume1.monitor.csv").write_text("old run")
     demo.main(["--timesteps", "512", "--out", str(run), "--no-progress"])
     assert not (run / "resume1.monitor.csv").exists()
+
+
+def test_the_curve_shows_references_as_labelled_horizontal_lines(tmp_path):
+    import matplotlib.pyplot as plt
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.yaml").write_text(yaml.safe_dump(load_config(CONFIGS[0]).to_dict()))
+    figure = train_cli.curve_figure(run, references={"PD controller": 4.5, "random": -2.0})
+    axes = figure.axes[0]
+    lines = {line.get_label(): line.get_ydata() for line in axes.get_lines()}
+    plt.close(figure)
+    assert list(lines["PD controller (4.50)"]) == [4.5, 4.5]
+    assert list(lines["random (-2.00)"]) == [-2.0, -2.0]
+    assert train_cli.plot_curve(run, references={"PD controller": 4.5}).stat().st_size > 0
 
 
 def _refused(capsys, argv) -> str:
