@@ -4,12 +4,16 @@ An unknown key, a key given twice, a missing required value, a wrong type or a b
 raises `ConfigError` naming the key and the file, in one line. The algorithm's
 hyperparameters are checked against the signature of the stable-baselines3 class they are
 passed to, and the env's keyword arguments by building the env once.
+
+The configs in configs/ are also package data (`agents.configs`), so that a wheel install
+has them: `config_file("demo")` finds a bundled config by name.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.resources
 import inspect
 import re
 import sys
@@ -95,6 +99,34 @@ def _yaml_problem(error: yaml.YAMLError) -> str:
     return f"invalid YAML: {' '.join(str(error).split())}"
 
 
+# ------------------------------------------------------------------------- bundled configs
+def bundled_configs():
+    """The bundled configs: a wheel's package agents.configs, or in a source tree (an editable
+    install) configs/ itself, beside agents/."""
+    try:
+        return importlib.resources.files("agents.configs")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "configs"
+
+
+def bundled_names() -> list[str]:
+    """Names of the bundled configs, e.g. ["demo", "ppo_hold_height", ...]."""
+    return sorted(entry.name.removesuffix(".yaml") for entry in bundled_configs().iterdir()
+                  if entry.name.endswith(".yaml"))
+
+
+def config_file(name_or_path):
+    """The config file at the path `name_or_path`, or else the bundled config of that name."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    name = path.name.removesuffix(".yaml")
+    if path.parent == Path(".") and name in bundled_names():
+        return bundled_configs() / f"{name}.yaml"
+    raise ConfigError(f"{name_or_path}: no such config file, nor a bundled config of that name "
+                      f"(bundled: {', '.join(bundled_names())})")
+
+
 @dataclass
 class EnvConfig:
     id: str
@@ -163,8 +195,11 @@ class TrainConfig:
 
 # ---------------------------------------------------------------------------------- loading
 def load_config(path, overrides: dict | None = None) -> TrainConfig:
-    """Load and check the YAML config at `path`; `overrides` maps dotted keys to values."""
-    path = Path(path)
+    """Load and check the YAML config at `path`; `overrides` maps dotted keys to values.
+
+    path: a file path, or a bundled config (`config_file(name)`).
+    """
+    path = Path(path) if isinstance(path, str) else path
     try:
         data = read_yaml(path.read_text())
     except OSError as error:

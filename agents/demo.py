@@ -4,7 +4,7 @@ Writes the run directory runs/demo (config, model, normalization statistics, mon
 eval.json, curve.png, policy.gif) and compares the agent with the PD controller and random
 actions on the same evaluation episodes; curve.png shows their mean returns as reference lines.
 Running the demo again replaces its previous run directory (only a run's directory: one with a
-config.yaml).
+config.yaml). Its config is the bundled `demo` (configs/demo.yaml).
 """
 
 from __future__ import annotations
@@ -12,11 +12,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from agents.config import load_config, usage_errors
+from agents.config import bundled_configs, load_config, usage_errors
 from agents.heuristics import episode_returns, hold_height_pd, random_policy
 from agents.train import plot_curve, train
-
-CONFIG = Path(__file__).resolve().parent.parent / "configs" / "demo.yaml"
 
 
 def main(argv=None) -> None:
@@ -29,7 +27,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     overrides = {} if args.timesteps is None else {"total_timesteps": args.timesteps}
     with usage_errors(parser.prog):
-        config = load_config(CONFIG, overrides)
+        config = load_config(bundled_configs() / "demo.yaml", overrides)
         result = train(config, args.out, progress_bar=not args.no_progress, overwrite=True)
     seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
     pd, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)

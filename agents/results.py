@@ -17,11 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.config import load_config
+from agents.config import bundled_configs, load_config
 from agents.heuristics import (LandingSchedule, best_constant_stiffness, episode_returns,
                                hold_height_pd, random_policy)
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 TASKS = {
     "msenv/HoldHeight-v0": ("ppo_hold_height", "sac_hold_height"),
     "msenv/SoftLanding-v0": ("ppo_soft_landing", "sac_soft_landing"),
@@ -66,7 +65,7 @@ def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict,
     from agents.train import evaluate
     from agents.train import train as train_run
 
-    config_path = CONFIGS / f"{config_name}.yaml"
+    config_path = bundled_configs() / f"{config_name}.yaml"
     run_dirs, returns, success, walls = [], [], [], []
     for seed in seeds:
         run_dir = runs / f"{config_name}-seed{seed}"

@@ -1,5 +1,8 @@
 """msenv-train CONFIG: train a stable-baselines3 agent on msenv's native batched VecEnv.
 
+CONFIG is a YAML file, or the name of a config bundled with msenv (the files of configs/,
+listed below), e.g. `msenv-train ppo_hold_height`.
+
 The run directory (--out, default runs/<config name>-seed<seed>) gets: config.yaml (the
 resolved config), model.zip, vecnormalize.pkl (normalization statistics), monitor.csv (every
 training episode), evaluations.json (the periodic evaluations), eval.json (the final one),
@@ -20,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from agents.config import (TrainConfig, UsageError, algorithm, from_dict, load_config,
-                           policy_kwargs, read_yaml, usage_errors)
+from agents.config import (TrainConfig, UsageError, algorithm, bundled_names, config_file,
+                           from_dict, load_config, policy_kwargs, read_yaml, usage_errors)
 from agents.rollout import first_episodes
 
 RESUME_FILES = ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.json")
@@ -295,10 +298,12 @@ def _parse_override(text: str):
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(prog="msenv-train", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("config", nargs="?", type=Path, metavar="CONFIG",
-                        help="a YAML file of configs/")
+    parser = argparse.ArgumentParser(
+        prog="msenv-train", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=f"bundled configs: {', '.join(bundled_names())}")
+    parser.add_argument("config", nargs="?", metavar="CONFIG",
+                        help="a YAML config file, or a bundled config's name (e.g. demo)")
     parser.add_argument("--out", type=Path, help="run directory (default runs/<name>-seed<seed>)")
     parser.add_argument("--timesteps", type=int, help="override total_timesteps")
     parser.add_argument("--seed", type=int, help="override seed")
@@ -327,8 +332,10 @@ def main(argv=None) -> None:
             run_dir = prepare_run_dir(args.resume, resume=True)
             config = load_config(run_dir / "config.yaml", overrides)
         else:
-            config = load_config(args.config, overrides)
-            run_dir = args.out or Path("runs") / f"{args.config.stem}-seed{config.seed}"
+            path = config_file(args.config)
+            config = load_config(path, overrides)
+            name = path.name.removesuffix(".yaml")
+            run_dir = args.out or Path("runs") / f"{name}-seed{config.seed}"
         result = train(config, run_dir, resume=args.resume is not None,
                        progress_bar=not args.no_progress, extra_timesteps=args.timesteps,
                        gif=not args.no_gif, overwrite=args.overwrite)

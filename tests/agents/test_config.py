@@ -65,6 +65,21 @@ def test_from_dict_round_trips_the_resolved_config():
     assert from_dict(config.to_dict()) == config
 
 
+def test_the_configs_are_bundled_by_name():
+    from agents.config import bundled_names, config_file
+
+    assert bundled_names() == [path.stem for path in CONFIGS]
+    repo_copy = next(path for path in CONFIGS if path.stem == "ppo_hold_height")
+    assert config_file("ppo_hold_height").read_text() == repo_copy.read_text()
+
+
+def test_an_unknown_config_name_lists_the_bundled_ones():
+    from agents.config import config_file
+
+    with pytest.raises(ConfigError, match="bundled: demo, ppo_hold_height"):
+        config_file("ppo_hold_hieght")
+
+
 @pytest.mark.parametrize("text, key, line", [
     ("env:\n  id: msenv/HoldHeight-v0\n  num_envs: 4\n  num_envs: 8\n", "env.num_envs", 4),
     ("seed: 1\nalgo: PPO\nseed: 2\n", "seed", 3),

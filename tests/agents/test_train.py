@@ -102,6 +102,13 @@ def test_the_curve_shows_references_as_labelled_horizontal_lines(tmp_path):
     assert train_cli.plot_curve(run, references={"PD controller": 4.5}).stat().st_size > 0
 
 
+def test_train_accepts_a_bundled_config_by_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no file called ppo_hold_height here
+    train_cli.main(["ppo_hold_height", *_tiny(Path("ppo_hold_height")), "--no-gif"])
+    saved = json.loads((tmp_path / "runs" / "ppo_hold_height-seed0" / "eval.json").read_text())
+    assert saved["env"] == "msenv/HoldHeight-v0"
+
+
 def _refused(capsys, argv) -> str:
     with pytest.raises(SystemExit) as exit_:
         train_cli.main(argv)
