@@ -19,6 +19,8 @@ CELL_SIZE_RANGE = (1e-4, 1e4)
 """allowed edge length of a voxel cell in m: a tenth of a millimetre to ten kilometres"""
 MAX_RESOLUTION = 64
 """largest cube resolution: 64^3 cells, 274,625 particles"""
+MASS_SCALE_RANGE = (1e-3, 1e3)
+"""allowed relative particle mass"""
 
 
 class SpringType(enum.IntEnum):
@@ -96,6 +98,13 @@ class Body:
             (c & 1, c >> 1 & 1, c >> 2 & 1) of the cell), used for volume ratios; may be empty.
         faces: (F, 4) particle indices of the outer quads, ordered so that their normal
             (p1 - p0) x (p2 - p1) points out of the body; used for rendering; may be empty.
+        particle_masses: (N,) relative masses, default 1: particle i weighs
+            mass * particle_masses[i] (the seed kept one mass for all particles).
+        pinned: (N,) bool, default none: a pinned particle ignores forces (no floor force
+            either) and moves only as its assigned velocity says; it still pulls on its
+            springs. Assign `sim.x` / `sim.v` between steps to drive it (a gripper).
+        cell_actuators: (C,) int, default -1 (none): the muscle (actuator) that drives each
+            cell, numbered 0..A-1; several cells may share one.
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -105,6 +114,9 @@ class Body:
     spring_types: np.ndarray
     cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 8), dtype=np.int64))
     faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.int64))
+    particle_masses: np.ndarray | None = None
+    pinned: np.ndarray | None = None
+    cell_actuators: np.ndarray | None = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -135,7 +147,26 @@ class Body:
         rest_volumes = cell_volumes(positions, cells)
         if np.any(rest_volumes <= 0):
             raise ValueError("cells must have positive rest volume (check the corner order)")
+        particle_masses = _per_particle("particle_masses", self.particle_masses, n)
+        if not ((particle_masses >= MASS_SCALE_RANGE[0])
+                & (particle_masses <= MASS_SCALE_RANGE[1])).all():
+            raise ValueError(f"particle_masses must be in [{MASS_SCALE_RANGE[0]:g}, "
+                             f"{MASS_SCALE_RANGE[1]:g}] (relative to the mass)")
+        pinned = np.zeros(n, dtype=bool) if self.pinned is None else np.array(self.pinned)
+        if pinned.shape != (n,) or pinned.dtype != np.bool_:
+            raise ValueError(f"pinned must be a ({n},) bool array, got {pinned.shape} of "
+                             f"{pinned.dtype}")
+        actuators = (np.full(len(cells), -1, dtype=np.int64) if self.cell_actuators is None
+                     else np.array(self.cell_actuators))
+        if actuators.shape != (len(cells),) or actuators.dtype.kind not in "iu":
+            raise ValueError(f"cell_actuators must be a ({len(cells)},) int array, one per cell")
+        used = np.unique(actuators[actuators >= 0])
+        if actuators.min(initial=0) < -1 or not np.array_equal(used, np.arange(used.size)):
+            raise ValueError("cell_actuators must number the actuators 0..A-1 (-1: no muscle)")
         for name, value in [
+            ("particle_masses", particle_masses),
+            ("pinned", pinned),
+            ("cell_actuators", actuators.astype(np.int64)),
             ("positions", positions),
             ("springs", springs),
             ("spring_types", spring_types),
@@ -162,6 +193,11 @@ class Body:
         """C, the number of hexahedral cells."""
         return self.cells.shape[0]
 
+    @property
+    def num_actuators(self) -> int:
+        """A, the number of muscles (actuators)."""
+        return int(self.cell_actuators.max(initial=-1)) + 1
+
     def count_springs(self, spring_type: SpringType) -> int:
         """Number of springs of one type."""
         return int(np.count_nonzero(self.spring_types == spring_type))
@@ -171,21 +207,64 @@ class Body:
         heights = self.positions[:, 1]
         return np.flatnonzero(np.isclose(heights, heights.max()))
 
+    def _with(self, **changes) -> "Body":
+        fields = dict(positions=self.positions, springs=self.springs,
+                      spring_types=self.spring_types, cells=self.cells, faces=self.faces,
+                      particle_masses=self.particle_masses, pinned=self.pinned,
+                      cell_actuators=self.cell_actuators)
+        return Body(**{**fields, **changes})
+
     def translated(self, offset) -> "Body":
         """The same body with every rest position moved by `offset` (3,) in m."""
-        return Body(self.positions + np.asarray(offset, dtype=np.float64), self.springs,
-                    self.spring_types, self.cells, self.faces)
+        return self._with(positions=self.positions + _point("offset", offset))
+
+    def with_pinned(self, indices) -> "Body":
+        """A copy with the particles `indices` (an index array or an (N,) bool mask) pinned,
+        besides those pinned already."""
+        pinned = self.pinned.copy()
+        pinned[_particle_indices("indices", indices, self.num_particles)] = True
+        return self._with(pinned=pinned)
+
+    def with_particle_masses(self, particle_masses) -> "Body":
+        """A copy with (N,) relative particle masses."""
+        return self._with(particle_masses=particle_masses)
+
+    def muscle_weights(self) -> np.ndarray:
+        """(S, A) weight of each actuator in each spring's rest length: a spring of several
+        actuated cells takes the mean of their actuations (each cell counts once)."""
+        weights = np.zeros((self.num_springs, self.num_actuators))
+        index = {tuple(pair): s for s, pair in enumerate(np.sort(self.springs, axis=1))}
+        for cell, actuator in zip(self.cells, self.cell_actuators):
+            if actuator < 0:
+                continue
+            for a, b in _CELL_SPRINGS:
+                s = index.get(tuple(sorted((cell[a], cell[b]))))
+                if s is not None:
+                    weights[s, actuator] += 1.0
+        counts = weights.sum(axis=1, keepdims=True)
+        return np.divide(weights, counts, out=np.zeros_like(weights), where=counts > 0)
 
     @classmethod
-    def from_voxels(cls, mask, cell_size: float = 1.0, origin=(0.0, 0.0, 0.0)) -> "Body":
+    def from_voxels(cls, mask, cell_size: float = 1.0, origin=(0.0, 0.0, 0.0),
+                    actuated=None) -> "Body":
         """A body made of the filled cells of a voxel grid; neighbouring cells share particles.
 
         mask: (X, Y, Z) bool, True where a cell is filled (axis 1 is up);
-        cell_size: edge length of a cell in m; origin: (3,) position of the grid's min corner in m.
+        cell_size: edge length of a cell in m; origin: (3,) position of the grid's min corner in m;
+        actuated: None, or (X, Y, Z) bool, True for the filled cells that are muscles: one
+        actuator per actuated cell, numbered in the order of np.argwhere(mask).
         Every cell contributes its 12 edges (REGULAR), 12 face diagonals (FACE) and 4 body
         diagonals (DIAGONAL); a spring shared by two cells exists once.
         """
         mask = voxel_mask("mask", mask)
+        if actuated is not None:
+            actuated = np.asarray(actuated)
+            if actuated.shape != mask.shape or actuated.dtype.kind not in "biu":
+                raise ValueError(f"actuated must be a bool array of the mask's shape "
+                                 f"{mask.shape}, got {actuated.shape} of {actuated.dtype}")
+            actuated = actuated.astype(bool)
+            if (actuated & ~mask).any():
+                raise ValueError("actuated must mark only filled cells of the mask")
         cell_size = check_range("cell_size", cell_size, *CELL_SIZE_RANGE, True, True)
         origin = _point("origin", origin)
 
@@ -219,7 +298,12 @@ class Body:
             flip = normal @ step < 0
             quads[flip] = quads[flip][:, ::-1]
             faces.append(quads)
-        return cls(positions, pairs[order], types[order], cells, np.concatenate(faces))
+        actuators = None
+        if actuated is not None:
+            muscles = actuated[tuple(cell_index.T)]
+            actuators = np.where(muscles, np.cumsum(muscles) - 1, -1)
+        return cls(positions, pairs[order], types[order], cells, np.concatenate(faces),
+                   cell_actuators=actuators)
 
     @classmethod
     def cube(cls, size: float = 1.0, resolution: int = 1, origin=(0.0, 0.0, 0.0)) -> "Body":
@@ -263,6 +347,30 @@ def _point(name: str, value) -> np.ndarray:
     if point.shape != (3,):
         raise ValueError(f"{name} must be three real numbers (x, y, z), got {value!r}")
     return point
+
+
+def _per_particle(name: str, value, n: int) -> np.ndarray:
+    """`value` as an (N,) float array (ones when None), or a ValueError naming it."""
+    if value is None:
+        return np.ones(n)
+    array = np.asarray(value)
+    if array.shape != (n,) or array.dtype.kind not in "fiu":
+        raise ValueError(f"{name} must be ({n},) real numbers, got {array.shape} of "
+                         f"{array.dtype}")
+    return array.astype(np.float64)
+
+
+def _particle_indices(name: str, indices, n: int) -> np.ndarray:
+    """Particle indices from an index array or an (N,) bool mask, or a ValueError naming it."""
+    array = np.asarray(indices)
+    if array.dtype == np.bool_:
+        if array.shape != (n,):
+            raise ValueError(f"{name} as a mask must have shape ({n},), got {array.shape}")
+        return np.flatnonzero(array)
+    array = array.reshape(-1)
+    if array.size and (array.dtype.kind not in "iu" or array.min() < 0 or array.max() >= n):
+        raise ValueError(f"{name} must be particle indices in [0, {n - 1}], got {indices!r}")
+    return array.astype(np.int64)
 
 
 def _index_array(name: str, value, width: int, num_particles: int) -> np.ndarray:

@@ -33,6 +33,7 @@ _RANGES = {
     "max_stretch": (1.0, 1e6, False, True),
     "max_substep_travel": (0.0, 1.0, False, True),
     "cg_tolerance": (0.0, 1.0, False, False),
+    "muscle_strength": (0.0, 0.9, True, True),
 }
 RANGES = _RANGES
 """name -> (low, high, low inclusive, high inclusive) of every float field of PhysicsParams"""
@@ -134,6 +135,10 @@ class PhysicsParams:
     """relative residual at which the implicit integrator's conjugate gradient stops, in (0, 1)"""
     cg_max_iterations: int = 200
     """iteration cap of the implicit integrator's conjugate gradient, in [1, 10000]"""
+    muscle_strength: float = 0.3
+    """how far a muscle reaches: an actuated cell's springs rest at L0 (1 + muscle_strength a)
+    for an actuation a in [-1, 1] (0.7x to 1.3x by default; EvoGym spans 0.6x to 1.6x), in
+    [0, 0.9]"""
 
     def __post_init__(self):
         for name, (low, high, low_inc, high_inc) in _RANGES.items():

@@ -6,8 +6,7 @@ import numpy as np
 
 from msenv.physics import kernels
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
-from msenv.physics.params import (INTEGRATORS, RANGES, PhysicsParams, check_integer,
-                                  check_range)
+from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
 __all__ = ["Simulator", "MAX_BODIES", "MAX_SUBSTEPS", "STATE_LIMIT"]
 
@@ -73,7 +72,17 @@ class Simulator:
         self._springs = np.ascontiguousarray(body.springs, dtype=np.int64)
         self._types = np.ascontiguousarray(body.spring_types, dtype=np.int64)
         self._rest = np.ascontiguousarray(body.rest_lengths)
-        self._inv_rest = 1.0 / self._rest
+        # The kernel takes the passive springs first, then the actuated ones (muscles), whose
+        # rest lengths are per body: `_order` maps its spring numbers to the body's.
+        weights = body.muscle_weights()
+        actuated = weights.any(axis=1)
+        self._order = np.concatenate([np.flatnonzero(~actuated), np.flatnonzero(actuated)])
+        self._muscle_springs = np.flatnonzero(actuated)
+        self._muscle_weights = weights[actuated]  # (S_a, A)
+        self._muscle_rest0 = self._rest[actuated]
+        passive = self._rest[~actuated]
+        self._free = (~body.pinned).astype(np.float64)
+        self._particle_scale = body.particle_masses
         # Storage is (R, P) for P >= B bodies: rows padded so that successive rows do not lie
         # a multiple of 4 KiB apart (that maps the spring loop's two dozen row streams onto
         # the same L1 cache sets). The kernels take the storage flat with P as the row
@@ -87,8 +96,14 @@ class Simulator:
         self._store_x, self._x = storage(n, 3)
         self._store_v, self._v = storage(n, 3)
         self._store_ext, self._ext = storage(n, 3)
-        self._store_mass, self._mass = storage(fill=1.0)  # padding: never stepped, never 1/0
+        self._store_mass, self._mass = storage(n, fill=1.0)  # (N, P): kg of each particle
+        self._store_inv_mass, self._inv_mass = storage(n)  # 1/kg, 0 for a pinned particle
         self._store_k, self._k = storage(3)
+        a_s = self._muscle_springs.size
+        self._store_muscle_rest, self._muscle_rest = storage(a_s)  # (A_s, P) m
+        self._store_muscle_inv_rest, self._muscle_inv_rest = storage(a_s)
+        self._base_mass = np.ones((b, n))  # what set_mass set, before the relative masses
+        self._actuation = np.zeros((b, body.num_actuators))
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
         self._store_unstable, self._unstable = storage(fill=False, dtype=np.bool_)
         self._store_time, self._time = storage()
@@ -107,26 +122,31 @@ class Simulator:
         if parallel:
             chunk = min(chunk, max(8, -(-b // (8 * 8)) * 8))
         self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
-        self._advance = kernels.advance_parallel if parallel else kernels.advance_serial
+        self._bounds = [(int(c0), int(c1)) for c0, c1 in zip(self._chunks[:-1], self._chunks[1:])]
         self._relative_state = (kernels.relative_state_parallel if parallel
                                 else kernels.relative_state)
         self._prm = np.zeros(kernels.NUM_PRM)
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
         self._entry = None
         self._flat_x, self._flat_v = self._store_x.reshape(-1), self._store_v.reshape(-1)
-        self._state_args = (self._flat_x, self._flat_v, self._store_ext.reshape(-1),
-                            self._store_mass, self._store_k.reshape(-1), self._springs,
-                            self._types, self._rest, self._inv_rest, self._prm)
-        self._buffer_args = (self._chunks, self._work, self._spr, self._scratch,
-                             self._store_contact.reshape(-1), self._store_unstable,
-                             self._store_time)
+        state = (self._flat_x, self._flat_v, self._store_ext.reshape(-1))
+        bodies = (self._store_mass.reshape(-1), self._store_inv_mass.reshape(-1),
+                  self._store_k.reshape(-1), self._store_muscle_rest.reshape(-1),
+                  self._store_muscle_inv_rest.reshape(-1))
+        topology = (np.ascontiguousarray(self._springs[self._order]),
+                    np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
+                    self._free, np.arange(n))
+        buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
+                   self._store_unstable, self._store_time)
+        self._kernel_args = (state, bodies, topology, self._prm, buffers)
 
     # ------------------------------------------------------------------- copies and pickles
     # The state lives in padded storage that the public arrays view; the default copy would
     # turn those views into arrays of their own, cut off from the storage the kernel steps,
     # and the compiled entry point cannot be pickled. A copy is rebuilt from what defines it.
-    _STORED = ("_store_x", "_store_v", "_store_ext", "_store_mass", "_store_k",
-               "_store_contact", "_store_unstable", "_store_time")
+    _STORED = ("_store_x", "_store_v", "_store_ext", "_store_mass", "_store_inv_mass",
+               "_store_k", "_store_muscle_rest", "_store_muscle_inv_rest", "_base_mass",
+               "_actuation", "_store_contact", "_store_unstable", "_store_time")
 
     def __getstate__(self) -> dict:
         state = {name: getattr(self, name) for name in self._STORED}
@@ -165,7 +185,10 @@ class Simulator:
 
     def _set_params(self, params: PhysicsParams) -> None:
         self._params = params
-        self._integrator = INTEGRATORS.index(params.integrator)
+        chunk_function, threaded = kernels.SCHEMES[params.integrator]
+        advance = threaded if self._parallel else chunk_function
+        if getattr(self, "_advance", None) is not advance:
+            self._advance, self._entry = advance, None
         prm = self._prm
         prm[kernels.GRAVITY] = params.gravity
         prm[kernels.DRAG] = params.drag
@@ -179,8 +202,11 @@ class Simulator:
         prm[kernels.DT] = params.dt
         prm[kernels.CG_TOL] = params.cg_tolerance
         prm[kernels.CG_ITER] = params.cg_max_iterations
-        shortest = self._rest.min() if self._rest.size else np.inf
+        # The shortest rest length any spring may take, a muscle's when fully contracted.
+        shortest = min(np.min(self._rest, initial=np.inf),
+                       np.min(self._muscle_rest0, initial=np.inf) * (1.0 - params.muscle_strength))
         prm[kernels.MAX_SPEED] = params.max_substep_travel * shortest / params.dt
+        self._update_muscles()  # muscle_strength may have changed
 
     def _per_body(self, name: str, value) -> np.ndarray:
         """`value` as a (B,) float array, every entry in PhysicsParams' range for `name`."""
@@ -227,8 +253,57 @@ class Simulator:
         self.stiffness_version += 1
 
     def set_mass(self, mass) -> None:
-        """Set the mass of every particle in kg: a scalar, or (B,) for one value per body."""
-        self._mass[:] = self._per_body("mass", mass)
+        """Set particle masses in kg: a scalar, (B,) per body or (B, N) per particle; particle
+        i of body b then weighs mass[b, i] * body.particle_masses[i]."""
+        n = self.body.num_particles
+        array = real_array("mass", mass)
+        if array.ndim == 2:
+            if array.shape != (self.num_envs, n):
+                raise ValueError(f"mass must be a scalar or have shape ({self.num_envs},) or "
+                                 f"({self.num_envs}, {n}), got {array.shape}")
+            low, high, low_inclusive, high_inclusive = RANGES["mass"]
+            for value in array.reshape(-1)[~((array >= low) & (array <= high)).reshape(-1)][:1]:
+                check_range("mass", value, low, high, low_inclusive, high_inclusive)
+            base = array.astype(np.float64)
+        else:
+            base = np.repeat(self._per_body("mass", mass)[:, None], n, axis=1)
+        self._base_mass[...] = base
+        effective = (base * self._particle_scale).T  # (N, B)
+        self._mass[...] = effective
+        self._inv_mass[...] = np.where(self._free[:, None] > 0.0, 1.0 / effective, 0.0)
+
+    def set_actuation(self, actuation) -> None:
+        """Set the muscles' actuation, (B, A) in [-1, 1], held until set again (or reset):
+        each actuated spring then rests at L0 (1 + muscle_strength * a), a being the mean of
+        its actuated cells' actuations."""
+        a = real_array("actuation", actuation)
+        shape = (self.num_envs, self.body.num_actuators)
+        if shape[1] == 0:
+            raise ValueError("actuation needs a body with muscles (Body.from_voxels(..., "
+                             "actuated=...)); this one has none")
+        if a.shape != shape:
+            raise ValueError(f"actuation must have shape {shape}, got {a.shape}")
+        if not ((a >= -1.0) & (a <= 1.0)).all():
+            raise ValueError("actuation must be in [-1, 1] (and finite)")
+        self._actuation[...] = a
+        self._update_muscles()
+
+    def _update_muscles(self) -> None:
+        factor = 1.0 + self._params.muscle_strength * (self._actuation @ self._muscle_weights.T)
+        rest = self._muscle_rest0 * factor  # (B, A_s)
+        self._muscle_rest[...] = rest.T
+        self._muscle_inv_rest[...] = 1.0 / rest.T
+
+    @property
+    def actuation(self) -> np.ndarray:
+        """(B, A) the muscles' current actuation in [-1, 1] (a copy)."""
+        return self._actuation.copy()
+
+    def rest_lengths(self) -> np.ndarray:
+        """(B, S) every spring's current rest length in m (the muscles' as actuated)."""
+        rest = np.repeat(self._rest[None], self.num_envs, axis=0)
+        rest[:, self._muscle_springs] = self._muscle_rest.T
+        return rest
 
     @property
     def stiffness(self) -> np.ndarray:
@@ -237,8 +312,14 @@ class Simulator:
 
     @property
     def mass(self) -> np.ndarray:
-        """(B,) particle mass of each body in kg (a copy)."""
-        return self._mass.copy()
+        """(B,) mean particle mass of each body in kg (the set_mass value when every
+        particle weighs the same)."""
+        return self._mass.mean(axis=0)
+
+    @property
+    def particle_mass(self) -> np.ndarray:
+        """(B, N) mass of every particle in kg (a copy)."""
+        return self._mass.T.copy()
 
     # ---------------------------------------------------------------------------------- state
     @property
@@ -301,6 +382,9 @@ class Simulator:
         self._unstable[selected] = False
         self._time[selected] = 0.0
         self._contact[:, selected] = 0.0
+        if self._actuation.shape[1]:
+            self._actuation[selected] = 0.0
+            self._update_muscles()
 
     # ------------------------------------------------------------------------------- stepping
     def step(self, substeps: int = 1, forces=None) -> None:
@@ -342,15 +426,18 @@ class Simulator:
 
     def _call_kernel(self, substeps: int) -> None:
         # The arrays and their types never change, so after the first call the compiled entry
-        # point is called directly, without numba's per-call type dispatch (~0.3 us of ~8 us
-        # for one small body).
-        args = (*self._state_args, self._integrator, substeps, *self._buffer_args)
+        # point is called directly, without numba's per-call type dispatch (a noticeable
+        # share of a step of one small body).
+        # Threaded: one call over all chunks; else one call per chunk (mostly just one).
+        calls = ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
+                 [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
         if self._entry is None:
-            compiled_call(self._advance, *args)
+            compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1
                            else self._advance)
-        else:
+            calls = calls[1:]
+        for args in calls:
             self._entry(*args)
 
     # -------------------------------------------------------------------------- named queries
@@ -400,7 +487,7 @@ class Simulator:
 
     def momentum(self) -> np.ndarray:
         """(B, 3) total linear momentum in kg m/s."""
-        return self._v.sum(axis=0).T * self._mass[:, None]
+        return np.einsum("icb,ib->bc", self._v, self._mass)
 
     def spring_lengths(self) -> np.ndarray:
         """(B, S) current length of every spring in m."""
@@ -409,7 +496,7 @@ class Simulator:
 
     def spring_strain(self) -> np.ndarray:
         """(B, S) strain of every spring: length / rest length - 1 (positive when stretched)."""
-        return self.spring_lengths() / self._rest - 1.0
+        return self.spring_lengths() / self.rest_lengths() - 1.0
 
     def volume_ratio(self) -> np.ndarray:
         """(B, C) volume of every cell over its rest volume; negative when a cell inverts."""
@@ -425,13 +512,13 @@ class Simulator:
 
     def kinetic_energy(self) -> np.ndarray:
         """(B,) kinetic energy in J."""
-        return 0.5 * self._mass * (self._v * self._v).sum(axis=(0, 1))
+        return 0.5 * np.einsum("icb,icb,ib->b", self._v, self._v, self._mass)
 
     def potential_energy(self) -> np.ndarray:
         """(B,) gravitational + spring + floor penalty potential energy in J (zero at y = 0)."""
         params = self._params
-        gravitational = self._mass * params.gravity * self._x[:, 1, :].sum(axis=0)
-        stretch = self.spring_lengths() - self._rest  # (B, S)
+        gravitational = params.gravity * (self._mass * self._x[:, 1, :]).sum(axis=0)
+        stretch = self.spring_lengths() - self.rest_lengths()  # (B, S)
         k_per_spring = self._k[self._types].T  # (B, S)
         elastic = 0.5 * (k_per_spring * stretch * stretch).sum(axis=1)
         depth = np.maximum(-self._x[:, 1, :], 0.0)

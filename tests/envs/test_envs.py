@@ -264,6 +264,9 @@ def test_vector_infos_have_the_keys_and_masks_that_sync_vector_env_gives(env_id)
     for step in range(6):  # through an end (step 3) and the autoreset step after it (4)
         _, _, _, _, mine = native.step(actions)
         _, _, _, _, theirs = sync.step(actions)
+        # The env's own keys (an imported package may wrap TimeLimit to add some of its own).
+        theirs = {k: v for k, v in theirs.items()
+                  if k.lstrip("_").startswith(("reward_", "sim_unstable", "is_success"))}
         # Sync drops a key when no env stepped (all reset): the native env keeps it, masked.
         assert set(theirs) <= set(mine) and any(k.startswith("_reward_") for k in mine)
         for key in mine:

@@ -6,7 +6,9 @@ import numpy as np
 from numba import njit
 
 from msenv.physics import kernels
-from msenv.physics.kernels import _DistinctArrays
+from msenv.physics.kernels import DistinctArrays as _DistinctArrays
+from msenv.physics.kernels import integrators
+from msenv.physics.kernels.stages import base, floor, springs
 
 
 def _add(a, b):
@@ -33,7 +35,9 @@ def test_distinct_arrays_pipeline_marks_array_data_noalias():
 
 
 def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
-    for function in (kernels.advance_chunk, kernels._explicit_substep, kernels._relative_rows,
+    chunks = [chunk for chunk, _ in kernels.SCHEMES.values()]
+    stages = [base.add_base, floor.add_floor, springs.spring_jacobians, floor.floor_jacobian]
+    for function in (*chunks, *stages, integrators._explicit_substep, kernels._relative_rows,
                      kernels.centroid):
         assert function._compiler.pipeline_class is _DistinctArrays
 
@@ -59,3 +63,25 @@ def test_a_frozen_body_whose_forces_are_not_finite_stays_finite():
             assert np.isfinite(sim.contact_force()).all(), integrator
             assert np.isfinite(sim.peak_contact_force()).all(), integrator
         assert sim.x[0, 3, 1] == 1e300  # put back exactly where it was
+
+
+def _fresh_llvm(dispatcher, args, **changes) -> str:
+    """The LLVM IR of `dispatcher` compiled anew (cached code cannot be inspected) with its own
+    options, changed by `changes`, for `args`."""
+    options = {**dispatcher.targetoptions, "cache": False, **changes}
+    options.pop("nopython", None)
+    copy = njit(**options)(dispatcher.py_func)
+    copy(*args)
+    return "\n".join(copy.inspect_llvm().values())
+
+
+def test_the_stepping_kernels_count_no_references():
+    # Reference counting of the grouped arrays made a substep of one cube 1.45x as slow: the
+    # kernels that step compile without it (they allocate nothing).
+    from msenv.physics import Body, Simulator
+
+    sim = Simulator(Body.cube())
+    args = (*sim._kernel_args, 1, 0, 1)
+    chunk = kernels.SCHEMES["semi-implicit"][0]
+    assert "NRT_incref" not in _fresh_llvm(chunk, args)
+    assert "NRT_incref" in _fresh_llvm(chunk, args, _nrt=True)  # what the option prevents

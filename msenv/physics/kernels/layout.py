@@ -1,0 +1,120 @@
+"""The kernels' storage layout: the parameter table, work and scratch rows, row offsets, and
+the compile options shared by every kernel module.
+
+Every per-particle array is (R, P) — R rows (particle x component, or particle), P >= B
+bodies — passed flat, so that the innermost loop of every pass runs over bodies, which share
+one topology. Row r of body b starts at r * P + b; `row` computes it, unsigned (no wraparound
+checks, so LLVM vectorizes the loops). No fast-math, numpy's error model: IEEE arithmetic bit
+for bit, and a division by zero gives inf/NaN (caught by the health check) instead of a branch.
+
+The kernels take their arrays in four groups (tuples, which numba passes as their arrays):
+    state    = (x, v, ext)                                    flat (N, 3, P): m, m/s, N
+    bodies   = (mass, inv_mass, k, muscle_rest, muscle_inv_rest)
+               mass, inv_mass: flat (N, P) kg and 1/kg (0 for a pinned particle);
+               k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
+               the current rest length (m) of each actuated spring and its inverse
+    topology = (springs, types, rest, inv_rest, free, particles)
+               springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
+               rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
+               for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1
+    buffers  = (work, spr, scratch, contact, unstable, time)
+               work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
+               Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
+               floor force record; unstable: (P,) bool; time: (P,) s
+and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
+number.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+
+from numba import int64, njit, uint64
+from numba.core import event
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+
+# Kernel codes of the integrators, in the order of params.INTEGRATORS.
+EULER, SEMI_IMPLICIT, RK4, IMPLICIT = 0, 1, 2, 3
+
+# The parameter table prm: the slot of each scalar (filled by Simulator._set_params).
+(GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
+ MAX_SPEED, STIFFNESS_DAMPING) = range(13)
+NUM_PRM = 13
+
+# Rows of the work array (W, N * 3 * P).
+W_FORCE, W_X0, W_V0, W_XACC, W_VACC, W_XBACK, W_VBACK, W_RES, W_DIR, W_ADIR, W_DV, W_FLOOR = range(12)
+NUM_WORK = 12
+
+# Rows of the per-body scratch array (K * P).
+(S_STEP, S_STRETCH, S_HEALTH, S_FASTEST, S_RR, S_RR_NEW, S_BB, S_PAP, S_ALPHA, S_BETA,
+ S_CONVERGED, S_NORMAL) = range(12)
+NUM_SCRATCH = 12
+
+# Rows of the per-body contact record (5 * P).
+C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK = range(5)
+NUM_CONTACT = 5
+
+# _nrt=False: no reference counting. The kernels allocate nothing and take every array from
+# their caller, which keeps it alive; with counting on, each grouped argument unpacked and each
+# array handed to an inlined stage costs an atomic increment and decrement, which made a
+# substep of one small body half again as slow. queries.py allocates, and keeps counting.
+JIT = dict(cache=True, error_model="numpy", _nrt=False)
+COUNTED = dict(cache=True, error_model="numpy")
+
+
+class DistinctArrays(CompilerBase):
+    """numba's nopython pipeline with its `noalias` flag (the one it sets for the bodies of
+    parallel loops): LLVM may take the array arguments to be distinct memory, so the
+    vectorized loops need no run-time overlap checks between different arrays.
+
+    Only for functions whose callers pass a different buffer for every array argument (no two
+    views of one array), and whose threads write disjoint bodies: the integrators' chunk and
+    substep functions, called from advance_parallel / advance_serial with the Simulator's own
+    buffers, and the queries' row functions, whose output is the caller's (B, ...) array (the
+    Simulator checks its shape, which no view of its storage has). Bit for bit the same
+    numbers, without the checks' cost in every vectorized loop.
+    """
+
+    def define_pipelines(self):
+        self.state.flags.noalias = True
+        return [DefaultPassBuilder.define_nopython_pipeline(self.state)]
+
+
+DISTINCT = dict(JIT, pipeline_class=DistinctArrays)
+COUNTED_DISTINCT = dict(COUNTED, pipeline_class=DistinctArrays)
+
+
+# A declared signature: called with constants (row(S_STEP, ...)) numba would otherwise compile
+# one specialization per literal value.
+@njit(uint64(int64, int64, int64), **JIT)
+def row(r, num_bodies, b0):
+    """Offset of row r for body b0 in a flat (R, P) array of row length num_bodies."""
+    return uint64(r) * uint64(num_bodies) + uint64(b0)
+
+
+COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, about 10 s) ..."
+
+
+class _Announce(event.Listener):
+    """Prints COMPILE_NOTICE when numba starts compiling (not when it loads its disk cache)."""
+
+    announced = False
+
+    def on_start(self, event_):
+        if not _Announce.announced:
+            _Announce.announced = True
+            print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+    def on_end(self, event_):
+        pass
+
+
+@contextlib.contextmanager
+def compile_notice():
+    """Within this block, the first compilation in this process prints one line to stderr."""
+    if _Announce.announced:
+        yield
+        return
+    with event.install_listener("numba:compile", _Announce()):
+        yield
