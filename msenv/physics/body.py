@@ -259,7 +259,8 @@ class Body:
         mask = voxel_mask("mask", mask)
         if actuated is not None:
             actuated = np.asarray(actuated)
-            if actuated.shape != mask.shape or actuated.dtype.kind not in "biu":
+            if (actuated.shape != mask.shape or actuated.dtype.kind not in "biuf"
+                    or not np.isin(actuated, (0, 1)).all()):
                 raise ValueError(f"actuated must be a bool array of the mask's shape "
                                  f"{mask.shape}, got {actuated.shape} of {actuated.dtype}")
             actuated = actuated.astype(bool)
