@@ -14,6 +14,8 @@ import subprocess
 import sys
 import tempfile
 
+import numpy as np
+
 from msenv.bench.naive import Volume
 from msenv.bench.timing import interleaved, median_rate
 from msenv.physics import Body, PhysicsParams, Simulator
@@ -51,6 +53,51 @@ def simulator_runner(resolution: int, num_envs: int, integrator: str = "semi-imp
             sim.reset()
 
     return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
+
+
+WALKER_MASK = np.ones((4, 1, 2), dtype=bool)
+"""the muscle rows' body: a 4 x 1 x 2 slab of voxels (30 particles)"""
+WALKER_MUSCLES = np.zeros((4, 1, 2), dtype=bool)
+WALKER_MUSCLES[[0, 1, 2, 3], 0, [0, 1, 0, 1]] = True  # 4 actuated cells, alternating sides
+
+
+def muscle_runner(num_envs: int, actuated: bool, seed: int = 0):
+    """(run, work): Simulator.step(10) on B walkers standing on the floor; with `actuated`
+    their 4 muscles get new random actuations every call (the passive body is the same shape
+    without muscles)."""
+    body = Body.from_voxels(WALKER_MASK, cell_size=0.25,
+                            actuated=WALKER_MUSCLES if actuated else None)
+    sim = Simulator(body, PhysicsParams(), num_envs=num_envs)
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1.0, 1.0, (64, num_envs, 4))
+    sim.step(SUBSTEPS_PER_CALL)
+    calls = 0
+
+    def run():
+        nonlocal calls
+        if actuated:
+            sim.set_actuation(actions[calls % 64])
+        sim.step(SUBSTEPS_PER_CALL)
+        calls += 1
+
+    return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
+
+
+def muscle_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
+    """Muscle-driven walkers against the same bodies without muscles, measured interleaved."""
+    rows = []
+    for num_envs in ((1, 64) if quick else (1, 1024, 4096)):
+        rates = interleaved({"muscles": muscle_runner(num_envs, True),
+                             "passive": muscle_runner(num_envs, False)}, repeats, min_seconds)
+        cost = rates["passive"] / rates["muscles"]
+        rows.append(dict(section="physics", name="msenv walker, 4 muscles actuated every step",
+                         engine="msenv-muscles", resolution=1, particles=30, num_envs=num_envs,
+                         threads=_threads(num_envs), particle_substeps_per_s=rates["muscles"],
+                         body_substeps_per_s=rates["muscles"] / 30,
+                         passive_particle_substeps_per_s=rates["passive"],
+                         cost_over_passive=cost, target="<= 1.3x",
+                         met="yes" if cost <= 1.3 else "no"))
+    return rows
 
 
 _FIRST_STEP = (
@@ -186,6 +233,7 @@ def run(quick: bool = False) -> list[dict]:
         if "mujoco" in rates:
             measured[resolution, num_envs] = (threads, rates["mujoco"], rates["msenv"])
     rows += peer_rows(quick, measured)
+    rows += muscle_rows(quick, repeats, min_seconds)
     with tempfile.TemporaryDirectory() as empty_cache:
         cold = first_call_seconds(empty_cache)
         warm = first_call_seconds(empty_cache)

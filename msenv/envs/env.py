@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import gymnasium as gym
-import numpy as np
 
 from msenv.envs.vector_env import MassSpringVectorEnv
 from msenv.physics.simulator import real_array

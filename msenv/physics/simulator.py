@@ -6,6 +6,7 @@ import numpy as np
 
 from msenv.physics import kernels
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
+from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
 __all__ = ["Simulator", "MAX_BODIES", "MAX_SUBSTEPS", "STATE_LIMIT"]
@@ -78,8 +79,8 @@ class Simulator:
         actuated = weights.any(axis=1)
         self._order = np.concatenate([np.flatnonzero(~actuated), np.flatnonzero(actuated)])
         self._muscle_springs = np.flatnonzero(actuated)
-        self._muscle_weights = weights[actuated]  # (S_a, A)
-        self._muscle_rest0 = self._rest[actuated]
+        self._muscle_weights = np.ascontiguousarray(weights[actuated])  # (S_a, A)
+        self._muscle_rest0 = np.ascontiguousarray(self._rest[actuated])
         passive = self._rest[~actuated]
         self._free = (~body.pinned).astype(np.float64)
         self._particle_scale = body.particle_masses
@@ -103,7 +104,9 @@ class Simulator:
         self._store_muscle_rest, self._muscle_rest = storage(a_s)  # (A_s, P) m
         self._store_muscle_inv_rest, self._muscle_inv_rest = storage(a_s)
         self._base_mass = np.ones((b, n))  # what set_mass set, before the relative masses
-        self._actuation = np.zeros((b, body.num_actuators))
+        self._actuation = np.zeros((body.num_actuators, b))  # (A, B): the kernel's order
+        self._muscle_entry = None
+        self._flat_muscle_rest = self._flat_muscle_inv_rest = None
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
         self._store_unstable, self._unstable = storage(fill=False, dtype=np.bool_)
         self._store_time, self._time = storage()
@@ -275,29 +278,42 @@ class Simulator:
     def set_actuation(self, actuation) -> None:
         """Set the muscles' actuation, (B, A) in [-1, 1], held until set again (or reset):
         each actuated spring then rests at L0 (1 + muscle_strength * a), a being the mean of
-        its actuated cells' actuations."""
-        a = real_array("actuation", actuation)
-        shape = (self.num_envs, self.body.num_actuators)
+        its actuated cells' actuations. Out of range: a ValueError, and nothing changes."""
+        shape = self._actuation.shape[::-1]
         if shape[1] == 0:
             raise ValueError("actuation needs a body with muscles (Body.from_voxels(..., "
                              "actuated=...)); this one has none")
-        if a.shape != shape:
-            raise ValueError(f"actuation must have shape {shape}, got {a.shape}")
-        if not ((a >= -1.0) & (a <= 1.0)).all():
+        a = actuation if actuation.__class__ is np.ndarray else real_array("actuation", actuation)
+        if a.shape != shape or a.dtype != np.float64:
+            a = real_array("actuation", a)
+            if a.shape != shape:
+                raise ValueError(f"actuation must have shape {shape}, got {a.shape}")
+            a = a.astype(np.float64)
+        if not self._update_muscles(a):
             raise ValueError("actuation must be in [-1, 1] (and finite)")
-        self._actuation[...] = a
-        self._update_muscles()
 
-    def _update_muscles(self) -> None:
-        factor = 1.0 + self._params.muscle_strength * (self._actuation @ self._muscle_weights.T)
-        rest = self._muscle_rest0 * factor  # (B, A_s)
-        self._muscle_rest[...] = rest.T
-        self._muscle_inv_rest[...] = 1.0 / rest.T
+    def _update_muscles(self, new=None) -> bool:
+        """Store the (B, A) actuation `new` (None: keep the current one) and set the actuated
+        springs' rest lengths from it; False if it is out of range (then nothing changed).
+        Compiled and called directly, as the kernel is: it runs every step of a muscle task."""
+        if self._muscle_rest0.size == 0:
+            return True
+        args = (self._actuation.T if new is None else new, self._actuation,
+                self._muscle_weights, self._muscle_rest0, self._params.muscle_strength,
+                self._stride, self._flat_muscle_rest, self._flat_muscle_inv_rest)
+        if self._muscle_entry is None:
+            self._flat_muscle_rest = self._store_muscle_rest.reshape(-1)
+            self._flat_muscle_inv_rest = self._store_muscle_inv_rest.reshape(-1)
+            args = args[:6] + (self._flat_muscle_rest, self._flat_muscle_inv_rest)
+            ok = compiled_call(set_actuation, *args)
+            self._muscle_entry = next(iter(set_actuation.overloads.values())).entry_point
+            return ok
+        return self._muscle_entry(*args)
 
     @property
     def actuation(self) -> np.ndarray:
         """(B, A) the muscles' current actuation in [-1, 1] (a copy)."""
-        return self._actuation.copy()
+        return self._actuation.T.copy()
 
     def rest_lengths(self) -> np.ndarray:
         """(B, S) every spring's current rest length in m (the muscles' as actuated)."""
@@ -382,8 +398,8 @@ class Simulator:
         self._unstable[selected] = False
         self._time[selected] = 0.0
         self._contact[:, selected] = 0.0
-        if self._actuation.shape[1]:
-            self._actuation[selected] = 0.0
+        if self._actuation.shape[0]:
+            self._actuation[:, selected] = 0.0
             self._update_muscles()
 
     # ------------------------------------------------------------------------------- stepping

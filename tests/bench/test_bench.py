@@ -61,6 +61,11 @@ def test_physics_rows(result):
     for row in rows:
         if "particle_substeps_per_s" in row:
             assert row["body_substeps_per_s"] > 0
+    muscles = [r for r in rows if r["engine"] == "msenv-muscles"]
+    assert [r["num_envs"] for r in muscles] == [1, 64]  # the quick run's batches
+    for row in muscles:  # measured against the same bodies without muscles
+        assert row["cost_over_passive"] == pytest.approx(
+            row["passive_particle_substeps_per_s"] / row["particle_substeps_per_s"])
     mujoco = [r for r in rows if r["engine"] == "mujoco"]
     if not mujoco_peer.available():
         assert [r["note"] for r in mujoco] == [mujoco[0]["note"]]

@@ -17,21 +17,20 @@ scalar. A loaded offset keeps the check per particle.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit, prange, uint64
 
 from msenv.physics.kernels.health import freeze_failing, health_sums, restore_frozen
-from msenv.physics.kernels.layout import (C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAMPING, DISTINCT,
-                                          DRAG, DT, EULER, FLOOR_C, FLOOR_K, FRICTION, FRICTION_V,
-                                          GRAVITY, JIT, MAX_SPEED, MAX_STRETCH, NUM_CONTACT, RK4,
-                                          S_ALPHA, S_BB, S_BETA, S_CONVERGED, S_FASTEST,
-                                          S_HEALTH, S_NORMAL, S_PAP, S_RR, S_RR_NEW, S_STEP,
-                                          S_STRETCH, SEMI_IMPLICIT, STIFFNESS_DAMPING, W_ADIR,
-                                          W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_VACC, W_VBACK,
-                                          W_X0, W_XACC, W_XBACK, W_V0, row)
+from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAMPING, DISTINCT,
+                                          DRAG, DT, FLOOR_C, FLOOR_K, GRAVITY, JIT, MAX_SPEED,
+                                          MAX_STRETCH, NUM_CONTACT, S_ALPHA, S_BB, S_BETA,
+                                          S_CONVERGED, S_FASTEST, S_HEALTH, S_NORMAL, S_PAP,
+                                          S_RR, S_RR_NEW, S_STEP, S_STRETCH, STIFFNESS_DAMPING,
+                                          W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
+                                          W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
 from msenv.physics.kernels.stages.base import add_base, base_force
-from msenv.physics.kernels.stages.floor import (add_floor, floor_jacobian, floor_normal,
-                                                floor_operator_diagonal, friction_slip)
+from msenv.physics.kernels.stages.floor import (add_floor, contact_rows, floor_jacobian,
+                                                floor_normal, floor_operator_diagonal,
+                                                floor_parameters, friction_slip)
 from msenv.physics.kernels.stages.muscles import add_muscles
 from msenv.physics.kernels.stages.springs import add_springs, spring_jacobians, spring_operator
 
@@ -66,18 +65,12 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     m = uint64(b1 - b0)
     g = prm[GRAVITY]
     drag = prm[DRAG]
-    kf = prm[FLOOR_K]
-    cf = prm[FLOOR_C]
-    mu = prm[FRICTION]
-    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
+    kf, cf, mu, eps2 = floor_parameters(prm)
     h = row(S_STEP, nb, b0)
     health = row(S_HEALTH, nb, b0)
     fastest = row(S_FASTEST, nb, b0)
     normal_row = row(S_NORMAL, nb, b0)
-    cfx = row(C_FX, nb, b0)
-    cfy = row(C_FY, nb, b0)
-    cfz = row(C_FZ, nb, b0)
-    cn = row(C_NORMAL, nb, b0)
+    cfx, cfy, cfz, cn = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     for b in range(m):
@@ -198,7 +191,7 @@ def _system_operator(p, out, bodies, topology, prm, h, nb, b0, b1, buffers):
     """out = S A p, A = M + h (drag + D + floor damping and friction) + h^2 (K + floor
     stiffness), S zeroing the rows of pinned particles (their dv is 0: a filtered solve)."""
     mass, k = bodies[0], bodies[2]
-    springs, types, free, particles = topology[0], topology[1], topology[4], topology[5]
+    springs, types, particles = topology[0], topology[1], topology[5]
     work, spr = buffers[0], buffers[1]
     jacobian = work[W_FLOOR]
     m = uint64(b1 - b0)

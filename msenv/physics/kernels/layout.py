@@ -34,9 +34,6 @@ from numba import int64, njit, uint64
 from numba.core import event
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 
-# Kernel codes of the integrators, in the order of params.INTEGRATORS.
-EULER, SEMI_IMPLICIT, RK4, IMPLICIT = 0, 1, 2, 3
-
 # The parameter table prm: the slot of each scalar (filled by Simulator._set_params).
 (GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
  MAX_SPEED, STIFFNESS_DAMPING) = range(13)

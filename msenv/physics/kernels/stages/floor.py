@@ -17,6 +17,18 @@ from msenv.physics.kernels.layout import (DISTINCT, C_FX, C_FY, C_FZ, C_NORMAL, 
 
 
 @njit(inline="always", **JIT)
+def floor_parameters(prm):
+    """(kf, cf, mu, eps^2) from the parameter table."""
+    return prm[FLOOR_K], prm[FLOOR_C], prm[FRICTION], prm[FRICTION_V] * prm[FRICTION_V]
+
+
+@njit(inline="always", **JIT)
+def contact_rows(nb, b0):
+    """Offsets of the contact record's force rows (x, y, z) and normal-force row."""
+    return row(C_FX, nb, b0), row(C_FY, nb, b0), row(C_FZ, nb, b0), row(C_NORMAL, nb, b0)
+
+
+@njit(inline="always", **JIT)
 def floor_normal(y, vy, kf, cf):
     """The normal force N = max(0, kf * depth - cf * v_y) while y < 0, else 0."""
     inside = 1.0 if y < 0.0 else 0.0
@@ -39,14 +51,8 @@ def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
     x, v, ext = state
     free, particles = topology[4], topology[5]
     m = uint64(b1 - b0)
-    kf = prm[FLOOR_K]
-    cf = prm[FLOOR_C]
-    mu = prm[FRICTION]
-    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
-    cfx = row(C_FX, nb, b0)
-    cfy = row(C_FY, nb, b0)
-    cfz = row(C_FZ, nb, b0)
-    cn = row(C_NORMAL, nb, b0)
+    kf, cf, mu, eps2 = floor_parameters(prm)
+    cfx, cfy, cfz, cn = contact_rows(nb, b0)
     for i in particles:
         if free[i] == 0.0:
             continue
@@ -76,10 +82,7 @@ def floor_jacobian(state, topology, prm, nb, b0, b1, jacobian):
     x, v, ext = state
     free, particles = topology[4], topology[5]
     m = uint64(b1 - b0)
-    kf = prm[FLOOR_K]
-    cf = prm[FLOOR_C]
-    mu = prm[FRICTION]
-    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
+    kf, cf, mu, eps2 = floor_parameters(prm)
     for i in particles:
         rx = row(3 * i, nb, b0)
         ry = rx + uint64(nb)

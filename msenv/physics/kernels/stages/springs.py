@@ -40,6 +40,14 @@ def spring_jacobian(dx, dy, dz, k, length0):
     return dx / length, dy / length, dz / length, max(k * (1.0 - length0 / length), 0.0)
 
 
+@njit(inline="always", **JIT)
+def spring_rows(springs, s, nb, b0):
+    """Row offsets of spring s's particles' x, y and z components: (ix, iy, iz, jx, jy, jz)."""
+    ix = row(3 * springs[s, 0], nb, b0)
+    jx = row(3 * springs[s, 1], nb, b0)
+    return ix, ix + uint64(nb), ix + uint64(2 * nb), jx, jx + uint64(nb), jx + uint64(2 * nb)
+
+
 @njit(inline="always", **JIT)  # called every substep: see integrators
 def apply_springs(x, v, f, stretch_row, scratch, springs, types, first, last, k, rest,
                   inv_rest, per_body_rest, kd, beta, nb, b0, b1):
@@ -48,20 +56,15 @@ def apply_springs(x, v, f, stretch_row, scratch, springs, types, first, last, k,
     per_body_rest is 0, else rest[row(s - first) + b] (the muscles' per-body lengths)."""
     m = uint64(b1 - b0)
     for s in range(first, last):
-        ix = row(3 * springs[s, 0], nb, b0)
-        iy = ix + uint64(nb)
-        iz = iy + uint64(nb)
-        jx = row(3 * springs[s, 1], nb, b0)
-        jy = jx + uint64(nb)
-        jz = jy + uint64(nb)
+        ix, iy, iz, jx, jy, jz = spring_rows(springs, s, nb, b0)
         kt = row(types[s], nb, b0)
         rr = row(s - first, nb, b0) if per_body_rest else uint64(s - first)
-        step = uint64(1) if per_body_rest else uint64(0)
         for b in range(m):
+            lr = rr + b if per_body_rest else rr
             fx, fy, fz, ratio = spring_law(
                 x[ix + b] - x[jx + b], x[iy + b] - x[jy + b], x[iz + b] - x[jz + b],
                 v[ix + b] - v[jx + b], v[iy + b] - v[jy + b], v[iz + b] - v[jz + b],
-                k[kt + b], rest[rr + step * b], inv_rest[rr + step * b], kd, beta)
+                k[kt + b], rest[lr], inv_rest[lr], kd, beta)
             f[ix + b] += fx
             f[iy + b] += fy
             f[iz + b] += fz
@@ -94,8 +97,7 @@ def spring_jacobians(state, bodies, topology, nb, b0, b1, spr):
     first = rest.shape[0]  # the actuated springs follow the passive ones
     stride = uint64(num_springs) * uint64(nb)
     for s in range(num_springs):
-        ix = row(3 * springs[s, 0], nb, b0)
-        jx = row(3 * springs[s, 1], nb, b0)
+        ix, iy, iz, jx, jy, jz = spring_rows(springs, s, nb, b0)
         kt = row(types[s], nb, b0)
         sx = row(s, nb, b0)
         muscle = s >= first
@@ -103,8 +105,8 @@ def spring_jacobians(state, bodies, topology, nb, b0, b1, spr):
         for b in range(m):
             length0 = muscle_rest[rr + b] if muscle else rest[rr]
             ux, uy, uz, transverse = spring_jacobian(
-                x[ix + b] - x[jx + b], x[ix + uint64(nb) + b] - x[jx + uint64(nb) + b],
-                x[ix + uint64(2 * nb) + b] - x[jx + uint64(2 * nb) + b], k[kt + b], length0)
+                x[ix + b] - x[jx + b], x[iy + b] - x[jy + b], x[iz + b] - x[jz + b],
+                k[kt + b], length0)
             spr[sx + b] = ux
             spr[sx + stride + b] = uy
             spr[sx + 2 * stride + b] = uz
@@ -119,12 +121,7 @@ def spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, sig
     o = uint64(b0)
     num_springs = springs.shape[0]
     for s in range(num_springs):
-        ix = row(3 * springs[s, 0], nb, b0)
-        iy = ix + uint64(nb)
-        iz = iy + uint64(nb)
-        jx = row(3 * springs[s, 1], nb, b0)
-        jy = jx + uint64(nb)
-        jz = jy + uint64(nb)
+        ix, iy, iz, jx, jy, jz = spring_rows(springs, s, nb, b0)
         kt = row(types[s], nb, b0)
         sx = row(s, nb, b0)
         sy = row(num_springs + s, nb, b0)
