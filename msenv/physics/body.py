@@ -19,6 +19,8 @@ CELL_SIZE_RANGE = (1e-4, 1e4)
 """allowed edge length of a voxel cell in m: a tenth of a millimetre to ten kilometres"""
 MAX_RESOLUTION = 64
 """largest cube resolution: 64^3 cells, 274,625 particles"""
+MAX_ATTACHED = 4096
+"""most cubes of Body.attached_cubes"""
 MASS_SCALE_RANGE = (1e-3, 1e3)
 """allowed relative particle mass"""
 
@@ -105,6 +107,9 @@ class Body:
             springs. Assign `sim.x` / `sim.v` between steps to drive it (a gripper).
         cell_actuators: (C,) int, default -1 (none): the muscle (actuator) that drives each
             cell, numbered 0..A-1; several cells may share one.
+        components: (N,) int, default 0: the component (a body of the scene, see `combine`)
+            of each particle, numbered 0..K-1; springs join particles of one component, and
+            components collide with each other through their outer faces.
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -117,6 +122,7 @@ class Body:
     particle_masses: np.ndarray | None = None
     pinned: np.ndarray | None = None
     cell_actuators: np.ndarray | None = None
+    components: np.ndarray | None = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -163,7 +169,16 @@ class Body:
         used = np.unique(actuators[actuators >= 0])
         if actuators.min(initial=0) < -1 or not np.array_equal(used, np.arange(used.size)):
             raise ValueError("cell_actuators must number the actuators 0..A-1 (-1: no muscle)")
+        components = (np.zeros(n, dtype=np.int64) if self.components is None
+                      else np.array(self.components))
+        if components.shape != (n,) or components.dtype.kind not in "iu":
+            raise ValueError(f"components must be a ({n},) int array, one per particle")
+        if not np.array_equal(np.unique(components), np.arange(components.max() + 1)):
+            raise ValueError("components must number the components 0..K-1")
+        if springs.size and np.any(components[springs[:, 0]] != components[springs[:, 1]]):
+            raise ValueError("springs must join particles of one component")
         for name, value in [
+            ("components", components.astype(np.int64)),
             ("particle_masses", particle_masses),
             ("pinned", pinned),
             ("cell_actuators", actuators.astype(np.int64)),
@@ -194,6 +209,11 @@ class Body:
         return self.cells.shape[0]
 
     @property
+    def num_components(self) -> int:
+        """K, the number of components (bodies of the scene)."""
+        return int(self.components.max()) + 1
+
+    @property
     def num_actuators(self) -> int:
         """A, the number of muscles (actuators)."""
         return int(self.cell_actuators.max(initial=-1)) + 1
@@ -211,7 +231,7 @@ class Body:
         fields = dict(positions=self.positions, springs=self.springs,
                       spring_types=self.spring_types, cells=self.cells, faces=self.faces,
                       particle_masses=self.particle_masses, pinned=self.pinned,
-                      cell_actuators=self.cell_actuators)
+                      cell_actuators=self.cell_actuators, components=self.components)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -314,10 +334,77 @@ class Body:
         return cls.from_voxels(np.ones((n, n, n), dtype=bool), size / n, origin)
 
     @classmethod
+    def combine(cls, *bodies: "Body") -> "Body":
+        """One scene of several bodies, each a component (or several, if it is a scene
+        already): they keep their particles, springs, cells, masses, pins and muscles, and
+        collide with each other. Bodies that overlap (a particle strictly inside a cell of
+        another) raise ValueError: place them apart first (`translated`)."""
+        if not bodies or not all(isinstance(b, Body) for b in bodies):
+            raise ValueError("combine takes one or more msenv.physics.Body")
+        offsets = np.cumsum([0] + [b.num_particles for b in bodies])
+        actuator_offsets = np.cumsum([0] + [b.num_actuators for b in bodies])
+        component_offsets = np.cumsum([0] + [b.num_components for b in bodies])
+        for i, first in enumerate(bodies):
+            for second in bodies[i + 1:]:
+                if _overlap(first, second) or _overlap(second, first):
+                    raise ValueError("combine: the bodies overlap (a particle of one lies inside "
+                                     "a cell of another); move them apart with translated()")
+        return cls(
+            positions=np.concatenate([b.positions for b in bodies]),
+            springs=np.concatenate([b.springs + o for b, o in zip(bodies, offsets)]),
+            spring_types=np.concatenate([b.spring_types for b in bodies]),
+            cells=np.concatenate([b.cells + o for b, o in zip(bodies, offsets)]),
+            faces=np.concatenate([b.faces + o for b, o in zip(bodies, offsets)]),
+            particle_masses=np.concatenate([b.particle_masses for b in bodies]),
+            pinned=np.concatenate([b.pinned for b in bodies]),
+            cell_actuators=np.concatenate([np.where(b.cell_actuators >= 0, b.cell_actuators + a, -1)
+                                           for b, a in zip(bodies, actuator_offsets)]),
+            components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]))
+
+    @classmethod
+    def attached_cubes(cls, count: int, size: float = 1.0, layout: str = "row",
+                       origin=(0.0, 0.0, 0.0)) -> "Body":
+        """`count` attached cubes of edge `size` m (the seed's wish: the user says how many):
+        layout "row" along x, "tower" up y, or "slab", a near-square x-z slab filled row by
+        row; `origin` is the min corner."""
+        count = check_integer("count", count, high=MAX_ATTACHED)
+        size = check_range("size", size, *CELL_SIZE_RANGE, True, True)
+        if layout == "row":
+            mask = np.ones((count, 1, 1), dtype=bool)
+        elif layout == "tower":
+            mask = np.ones((1, count, 1), dtype=bool)
+        elif layout == "slab":
+            side = int(np.ceil(np.sqrt(count)))
+            mask = np.zeros((side, 1, -(-count // side)), dtype=bool)
+            cells = np.argwhere(np.ones((side, -(-count // side)), dtype=bool))[:count]
+            mask[cells[:, 0], 0, cells[:, 1]] = True
+        else:
+            raise ValueError(f"layout must be one of 'row', 'tower', 'slab', got {layout!r}")
+        return cls.from_voxels(mask, size, origin)
+
+    @classmethod
     def four_cubes(cls, size: float = 1.0, origin=(0.0, 0.0, 0.0)) -> "Body":
         """The seed's four attached cubes: a 2 x 1 x 2 slab of cubes of edge `size` m."""
         size = check_range("size", size, *CELL_SIZE_RANGE, True, True)
         return cls.from_voxels(np.ones((2, 1, 2), dtype=bool), size, origin)
+
+
+def _overlap(body: Body, other: Body) -> bool:
+    """Whether a particle of `body` lies strictly inside a cell of `other` at rest: on the
+    inner side of all six of its face planes (rest cells are convex hexahedra)."""
+    if other.num_cells == 0:
+        return False
+    corners = other.positions[other.cells]  # (C, 8, 3)
+    scale = np.linalg.norm(corners[:, 7] - corners[:, 0], axis=1)  # (C,) cell diagonals
+    inside = np.ones((body.num_particles, other.num_cells), dtype=bool)
+    for axis, side in _FACE_DIRECTIONS:
+        quad = corners[:, _cell_face_corners(axis, side)]  # (C, 4, 3)
+        normal = np.cross(quad[:, 1] - quad[:, 0], quad[:, 2] - quad[:, 1])
+        outward = np.sign(np.einsum("cj,cj->c", normal, quad.mean(axis=1) - corners.mean(axis=1)))
+        normal *= (outward / np.linalg.norm(normal, axis=1))[:, None]
+        height = np.einsum("pcj,cj->pc", body.positions[:, None] - quad[None, :, 0], normal)
+        inside &= height < -1e-9 * scale[None]
+    return bool(inside.any())
 
 
 def voxel_mask(name: str, mask) -> np.ndarray:

@@ -34,6 +34,9 @@ _RANGES = {
     "max_substep_travel": (0.0, 1.0, False, True),
     "cg_tolerance": (0.0, 1.0, False, False),
     "muscle_strength": (0.0, 0.9, True, True),
+    "contact_stiffness": (0.0, 1e9, True, True),
+    "contact_damping": (0.0, 1e9, True, True),
+    "contact_friction": (0.0, 100.0, True, True),
 }
 RANGES = _RANGES
 """name -> (low, high, low inclusive, high inclusive) of every float field of PhysicsParams"""
@@ -139,6 +142,13 @@ class PhysicsParams:
     """how far a muscle reaches: an actuated cell's springs rest at L0 (1 + muscle_strength a)
     for an actuation a in [-1, 1] (0.7x to 1.3x by default; EvoGym spans 0.6x to 1.6x), in
     [0, 0.9]"""
+    contact_stiffness: float = 5.0e4
+    """penalty stiffness in N/m of a particle pressed into another component (the floor's),
+    in [0, 1e9]"""
+    contact_damping: float = 200.0
+    """penalty damping in N s/m of contact between components (the floor's), in [0, 1e9]"""
+    contact_friction: float = 0.5
+    """Coulomb friction coefficient between components, in [0, 100]"""
 
     def __post_init__(self):
         for name, (low, high, low_inc, high_inc) in _RANGES.items():

@@ -84,6 +84,32 @@ class Simulator:
         passive = self._rest[~actuated]
         self._free = (~body.pinned).astype(np.float64)
         self._particle_scale = body.particle_masses
+        # Contact: the outer faces as outward triangles and the particles, component by
+        # component (Body.faces keep (p1 - p0) x (p2 - p1) outward: both halves of a quad do).
+        faces = body.faces
+        # Each quad's two triangles; the 4th column marks the second (see contact.py).
+        first_half = np.column_stack([faces[:, [0, 1, 2]], np.zeros(len(faces), np.int64)])
+        second_half = np.column_stack([faces[:, [0, 2, 3]], np.ones(len(faces), np.int64)])
+        triangles = np.concatenate([first_half, second_half]).astype(np.int64)
+        owner = body.components[triangles[:, 0]]
+        order = np.argsort(owner, kind="stable")
+        self._triangles = np.ascontiguousarray(triangles[order])
+        count = body.num_components
+        self._triangle_start = np.searchsorted(owner[order], np.arange(count + 1)).astype(np.int64)
+        quad_edges = np.sort(faces[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
+        edges = np.unique(quad_edges, axis=0) if len(quad_edges) else np.zeros((0, 2), np.int64)
+        edge_owner = body.components[edges[:, 0]]
+        edge_order = np.argsort(edge_owner, kind="stable")
+        self._edges = np.ascontiguousarray(edges[edge_order], dtype=np.int64)
+        self._edge_start = np.searchsorted(edge_owner[edge_order],
+                                           np.arange(count + 1)).astype(np.int64)
+        self._members = np.argsort(body.components, kind="stable").astype(np.int64)
+        self._member_start = np.searchsorted(body.components[self._members],
+                                             np.arange(count + 1)).astype(np.int64)
+        edges = self._rest[body.spring_types == 0]
+        shortest_edge = edges.min() if edges.size else self._rest.min(initial=1.0)
+        self._contact_band = 0.5 * shortest_edge  # see kernels/stages/contact.py
+        self._contact_margin = 0.05 * shortest_edge
         # Storage is (R, P) for P >= B bodies: rows padded so that successive rows do not lie
         # a multiple of 4 KiB apart (that maps the spring loop's two dozen row streams onto
         # the same L1 cache sets). The kernels take the storage flat with P as the row
@@ -138,9 +164,12 @@ class Simulator:
                   self._store_muscle_inv_rest.reshape(-1))
         topology = (np.ascontiguousarray(self._springs[self._order]),
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
-                    self._free, np.arange(n))
+                    self._free, np.arange(n), self._triangles, self._triangle_start,
+                    self._members, self._member_start, self._edges, self._edge_start)
+        boxes = np.zeros(6 * (count + len(self._triangles) + len(self._edges)) * p
+                         if count > 1 else 0)
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
-                   self._store_unstable, self._store_time)
+                   self._store_unstable, self._store_time, boxes)
         self._kernel_args = (state, bodies, topology, self._prm, buffers)
 
     # ------------------------------------------------------------------- copies and pickles
@@ -209,6 +238,11 @@ class Simulator:
         shortest = min(np.min(self._rest, initial=np.inf),
                        np.min(self._muscle_rest0, initial=np.inf) * (1.0 - params.muscle_strength))
         prm[kernels.MAX_SPEED] = params.max_substep_travel * shortest / params.dt
+        prm[kernels.CONTACT_K] = params.contact_stiffness
+        prm[kernels.CONTACT_C] = params.contact_damping
+        prm[kernels.CONTACT_MU] = params.contact_friction
+        prm[kernels.CONTACT_BAND] = self._contact_band
+        prm[kernels.CONTACT_MARGIN] = self._contact_margin
         self._update_muscles()  # muscle_strength may have changed
 
     def _per_body(self, name: str, value) -> np.ndarray:

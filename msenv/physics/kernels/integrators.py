@@ -5,7 +5,9 @@ Every integrator gets its forces from the same stages (stages/): the fused expli
 calls their laws inside one particle pass, RK4's four evaluations and the implicit solve call
 `forces`, and the implicit solve adds the Jacobian terms the stages give. A new force is one
 stage module and one line in `forces` (and in `_explicit_substep`'s passes, for the fused
-path), not a change to each integrator.
+path), not a change to each integrator. Contact enters the implicit solve explicitly (its
+force at the substep's start, no Jacobian): its stiffness is the floor's, well inside the
+explicit limit at the default time step.
 
 A loop over particles whose inner loop writes several rows of one array (x, y, z of f, say)
 reads the particle numbers from an array, `particles` (0..N-1), instead of counting them. LLVM
@@ -28,6 +30,7 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
                                           W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
                                           W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
 from msenv.physics.kernels.stages.base import add_base, base_force
+from msenv.physics.kernels.stages.contact import add_contact
 from msenv.physics.kernels.stages.floor import (add_floor, contact_rows, floor_jacobian,
                                                 floor_normal, floor_operator_diagonal,
                                                 floor_parameters, friction_slip)
@@ -44,6 +47,8 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_base(state, bodies, prm, nb, b0, b1, topology[5], f)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
+    if topology[9].shape[0] > 2:  # two components or more
+        add_contact(state, topology, prm, nb, b0, b1, f, buffers[6])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
 
@@ -73,6 +78,8 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     cfx, cfy, cfz, cn = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
+    if topology[9].shape[0] > 2:  # two components or more
+        add_contact(state, topology, prm, nb, b0, b1, f, buffers[6])
     for b in range(m):
         scratch[health + b] = 0.0
         scratch[fastest + b] = 0.0
@@ -342,7 +349,7 @@ def _begin_call(state, bodies, topology, prm, buffers, b0, b1):
     state backed up, and the base force in work[W_FORCE] (where the explicit substep expects
     it)."""
     x, v, ext = state
-    work, spr, scratch, contact, unstable, time = buffers
+    work, spr, scratch, contact, unstable, time = buffers[:6]
     nb = unstable.shape[0]
     rows = x.shape[0] // nb
     m = uint64(b1 - b0)
@@ -380,7 +387,7 @@ def _clear_substep(scratch, contact, nb, b0, b1):
 def _end_substep(state, bodies, topology, prm, buffers, b0, b1):
     """After a substep (whose health sums are in scratch): the peak normal force, the
     failing bodies flagged and frozen, the records cleared for the next substep."""
-    work, spr, scratch, contact, unstable, time = buffers
+    work, spr, scratch, contact, unstable, time = buffers[:6]
     nb = unstable.shape[0]
     m = uint64(b1 - b0)
     normal = row(C_NORMAL, nb, b0)
@@ -397,7 +404,7 @@ def _end_substep(state, bodies, topology, prm, buffers, b0, b1):
 @njit(**JIT)
 def _end_call(state, prm, buffers, substeps, b0, b1):
     """After the substeps: frozen bodies put back, the others' time advanced."""
-    work, spr, scratch, contact, unstable, time = buffers
+    work, spr, scratch, contact, unstable, time = buffers[:6]
     nb = unstable.shape[0]
     o = uint64(b0)
     restore_frozen(state, nb, b0, b1, work, scratch, contact)

@@ -13,14 +13,21 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                mass, inv_mass: flat (N, P) kg and 1/kg (0 for a pinned particle);
                k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
                the current rest length (m) of each actuated spring and its inverse
-    topology = (springs, types, rest, inv_rest, free, particles)
+    topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
+                members, member_start, edges, edge_start)
                springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
                rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
-               for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1
-    buffers  = (work, spr, scratch, contact, unstable, time)
+               for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1;
+               triangles: (T, 4) the outer faces' triangles (3 particles, outward, and 1 for
+               the second triangle of its quad), component by
+               component, component c's from triangle_start[c] to triangle_start[c + 1];
+               members: (N,) particles component by component, likewise by member_start;
+               edges: (E, 2) the outer faces' edges, component by component (edge_start)
+    buffers  = (work, spr, scratch, contact, unstable, time, boxes)
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
-               floor force record; unstable: (P,) bool; time: (P,) s
+               floor force record; unstable: (P,) bool; time: (P,) s; boxes: flat
+               (6 (K + T + E), P) the contact stage's bounding boxes
 and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
 number.
 """
@@ -36,8 +43,9 @@ from numba.core.compiler import CompilerBase, DefaultPassBuilder
 
 # The parameter table prm: the slot of each scalar (filled by Simulator._set_params).
 (GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
- MAX_SPEED, STIFFNESS_DAMPING) = range(13)
-NUM_PRM = 13
+ MAX_SPEED, STIFFNESS_DAMPING, CONTACT_K, CONTACT_C, CONTACT_MU, CONTACT_BAND,
+ CONTACT_MARGIN) = range(18)
+NUM_PRM = 18
 
 # Rows of the work array (W, N * 3 * P).
 W_FORCE, W_X0, W_V0, W_XACC, W_VACC, W_XBACK, W_VBACK, W_RES, W_DIR, W_ADIR, W_DV, W_FLOOR = range(12)
