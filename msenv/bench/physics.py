@@ -100,6 +100,60 @@ def muscle_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
     return rows
 
 
+def _pile(count: int, apart: bool) -> Body:
+    """`count` bodies of two attached cubes (0.5 m), in a pile or spread 3 m apart on the floor."""
+    bodies = []
+    for k in range(count):
+        if apart:
+            offset = (3.0 * (k % 4), 0.0, 3.0 * (k // 4))
+        else:  # layer by layer, each layer turned a quarter and lifted above the last
+            offset = (0.25 * (k % 2), 0.05 + 0.55 * k, 0.25 * ((k // 2) % 2))
+        bodies.append(Body.attached_cubes(2, size=0.5, layout="row" if k % 2 else "slab")
+                      .translated(offset))
+    return Body.combine(*bodies)
+
+
+def contact_runner(scene: str, num_envs: int, apart: bool):
+    """(run, work): Simulator.step(10) on B copies of a scene whose bodies rest on each other
+    (settled once, copied to every env) or the same bodies far apart."""
+    if scene == "two cubes":
+        body = Body.combine(Body.cube(), Body.cube().translated(
+            (5.0, 0.0, 0.0) if apart else (0.0, 1.05, 0.0)))
+    else:
+        body = _pile(int(scene.split()[0]), apart)
+    settle = Simulator(body, PhysicsParams())
+    settle.step(3000)
+    sim = Simulator(body, PhysicsParams(), num_envs=num_envs)
+    sim.x, sim.v = settle.x[0], settle.v[0]
+    sim.step(SUBSTEPS_PER_CALL)
+
+    def run():
+        sim.step(SUBSTEPS_PER_CALL)
+
+    return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
+
+
+def contact_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
+    """Scenes in contact against the same bodies far apart, measured interleaved."""
+    rows = []
+    cases = ([("two cubes", 1), ("two cubes", 64), ("4 bodies", 1)] if quick else
+             [("two cubes", 1), ("two cubes", 1024), ("two cubes", 4096), ("4 bodies", 1),
+              ("4 bodies", 1024), ("16 bodies", 1), ("16 bodies", 256)])
+    for scene, num_envs in cases:
+        rates = interleaved({"contact": contact_runner(scene, num_envs, False),
+                             "apart": contact_runner(scene, num_envs, True)}, repeats,
+                            min_seconds)
+        ratio = rates["contact"] / rates["apart"]
+        row = dict(section="physics", name=f"msenv scene of {scene}, resting on each other",
+                   engine="msenv-contact", scene=scene, num_envs=num_envs,
+                   threads=_threads(num_envs), particle_substeps_per_s=rates["contact"],
+                   apart_particle_substeps_per_s=rates["apart"], contact_over_apart=ratio)
+        if scene == "two cubes" and num_envs == 1024:
+            row.update(target=">= 0.5", met="yes" if ratio >= 0.5 else "no")
+        rows.append(row)
+    return rows
+
+
 _FIRST_STEP = (
     "import time; t = time.perf_counter(); "
     "from msenv.physics import Body, Simulator; "
@@ -234,6 +288,7 @@ def run(quick: bool = False) -> list[dict]:
             measured[resolution, num_envs] = (threads, rates["mujoco"], rates["msenv"])
     rows += peer_rows(quick, measured)
     rows += muscle_rows(quick, repeats, min_seconds)
+    rows += contact_rows(quick, repeats, min_seconds)
     with tempfile.TemporaryDirectory() as empty_cache:
         cold = first_call_seconds(empty_cache)
         warm = first_call_seconds(empty_cache)

@@ -59,13 +59,19 @@ def test_physics_rows(result):
              if r["name"] == "msenv Simulator (semi-implicit)"}
     assert msenv == PHYSICS_MSENV
     for row in rows:
-        if "particle_substeps_per_s" in row:
+        if "particle_substeps_per_s" in row and row["engine"] != "msenv-contact":
             assert row["body_substeps_per_s"] > 0
     muscles = [r for r in rows if r["engine"] == "msenv-muscles"]
     assert [r["num_envs"] for r in muscles] == [1, 64]  # the quick run's batches
     for row in muscles:  # measured against the same bodies without muscles
         assert row["cost_over_passive"] == pytest.approx(
             row["passive_particle_substeps_per_s"] / row["particle_substeps_per_s"])
+    contact = [(r["scene"], r["num_envs"]) for r in rows if r["engine"] == "msenv-contact"]
+    assert contact == [("two cubes", 1), ("two cubes", 64), ("4 bodies", 1)]
+    for row in rows:
+        if row["engine"] == "msenv-contact":  # measured against the same bodies far apart
+            assert row["contact_over_apart"] == pytest.approx(
+                row["particle_substeps_per_s"] / row["apart_particle_substeps_per_s"])
     mujoco = [r for r in rows if r["engine"] == "mujoco"]
     if not mujoco_peer.available():
         assert [r["note"] for r in mujoco] == [mujoco[0]["note"]]

@@ -27,7 +27,7 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
                floor force record; unstable: (P,) bool; time: (P,) s; boxes: flat
-               (6 (K + T + E), P) the contact stage's bounding boxes
+               (6 (K + T + E) + 4 T, P) the contact stage's bounding boxes and frames
 and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
 number.
 """

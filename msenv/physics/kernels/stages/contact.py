@@ -95,21 +95,27 @@ def _boxes_apart(boxes, first, second, nb, b0, m, margin):
 
 
 @njit(inline="always", **JIT)
-def contact_law(p, q0, q1, q2, vp, v0, v1, v2, kc, cc, mu, eps2, margin, band, second):
-    """The contact forces between a particle at p (velocity vp) and a triangle q0, q1, q2
-    (vertex velocities v0, v1, v2), all 3-tuples of scalars: the particle's force F and the
-    three vertices' (12 numbers, summing to zero), all zero unless the particle is inside
-    within the band."""
+def triangle_frame(q0, q1, q2):
+    """A triangle's unit normal (right-handed q0, q1, q2) and the inverse of twice its area."""
     e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
     nx = e1[1] * e2[2] - e1[2] * e2[1]
     ny = e1[2] * e2[0] - e1[0] * e2[2]
     nz = e1[0] * e2[1] - e1[1] * e2[0]
-    area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
-    inv = 1.0 / area2
-    nx *= inv
-    ny *= inv
-    nz *= inv
+    inv = 1.0 / np.sqrt(nx * nx + ny * ny + nz * nz)
+    return nx * inv, ny * inv, nz * inv, inv
+
+
+@njit(inline="always", **JIT)
+def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, band, second):
+    """The contact forces between a particle at p (velocity vp) and a triangle q0, q1, q2
+    (vertex velocities v0, v1, v2; `frame` its triangle_frame), all tuples of scalars: the
+    particle's force F and the
+    three vertices' (12 numbers, summing to zero), all zero unless the particle is inside
+    within the band."""
+    e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
+    e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
+    nx, ny, nz, inv = frame  # triangle_frame's, computed once per substep
     rx, ry, rz = p[0] - q0[0], p[1] - q0[1], p[2] - q0[2]
     height = rx * nx + ry * ny + rz * nz
     # Barycentric weights of the projection p - height n in the triangle's plane.
@@ -243,7 +249,9 @@ def _add_edge_contacts(x, v, f, edges, first_a, last_a, first_c, last_c, boxes, 
 @njit(**DISTINCT)
 def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
     """f += the contact forces between the components of bodies b0..b1. boxes: flat
-    (6 (K + T), P) bounding-box rows of the K components and T triangles, recomputed here."""
+    (6 (K + T + E) + 4 T, P): bounding boxes of the K components, T triangles and E edges and
+    the triangles' frames, recomputed here (a component's triangles and edges only while
+    another component is near)."""
     x, v, ext = state
     triangles, triangle_start, members, member_start = (topology[6], topology[7], topology[8],
                                                         topology[9])
@@ -259,12 +267,34 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
     for c in range(num_components):
         _bounds(x, members, member_start[c], member_start[c + 1], nb, b0, m, boxes, 6 * c)
     edges, edge_start = topology[10], topology[11]
+    num_triangles = triangles.shape[0]
     base = 6 * num_components
-    for t in range(triangles.shape[0]):
-        _bounds(x, triangles[t], 0, 3, nb, b0, m, boxes, base + 6 * t)  # its three corners
-    edge_box = base + 6 * triangles.shape[0]
-    for e in range(edges.shape[0]):
-        _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + 6 * e)
+    edge_box = base + 6 * num_triangles
+    frames = edge_box + 6 * edges.shape[0]  # 4 rows a triangle: its normal and 1 / (2 area)
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    for c in range(num_components):
+        near = False  # another component's box meets this one's in some env of the chunk
+        for a in range(num_components):
+            near |= (a != c) and not _boxes_apart(boxes, 6 * a, 6 * c, nb, b0, m, margin)
+        if not near:
+            continue
+        for t in range(triangle_start[c], triangle_start[c + 1]):
+            _bounds(x, triangles[t], 0, 3, nb, b0, m, boxes, base + 6 * t)  # its corners
+            r0 = row(3 * triangles[t, 0], nb, b0)
+            r1 = row(3 * triangles[t, 1], nb, b0)
+            r2 = row(3 * triangles[t, 2], nb, b0)
+            fr = row(frames + 4 * t, nb, b0)
+            for b in range(m):
+                nx, ny, nz, inv = triangle_frame(
+                    (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b]),
+                    (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b]),
+                    (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b]))
+                boxes[fr + b] = nx
+                boxes[fr + n1 + b] = ny
+                boxes[fr + n2 + b] = nz
+                boxes[fr + 3 * n1 + b] = inv
+        for e in range(edge_start[c], edge_start[c + 1]):
+            _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + 6 * e)
     for a in range(num_components):
         for c in range(num_components):
             if a == c or _boxes_apart(boxes, 6 * a, 6 * c, nb, b0, m, margin):
@@ -287,7 +317,7 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
                     r0 = row(3 * triangles[t, 0], nb, b0)
                     r1 = row(3 * triangles[t, 1], nb, b0)
                     r2 = row(3 * triangles[t, 2], nb, b0)
-                    n1, n2 = uint64(nb), uint64(2 * nb)
+                    fr = row(frames + 4 * t, nb, b0)
                     for b in range(m):
                         fx, fy, fz, g0x, g0y, g0z, g1x, g1y, g1z, g2x, g2y, g2z = contact_law(
                             (x[px + b], x[py + b], x[pz + b]),
@@ -298,6 +328,8 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
                             (v[r0 + b], v[r0 + n1 + b], v[r0 + n2 + b]),
                             (v[r1 + b], v[r1 + n1 + b], v[r1 + n2 + b]),
                             (v[r2 + b], v[r2 + n1 + b], v[r2 + n2 + b]),
+                            (boxes[fr + b], boxes[fr + n1 + b], boxes[fr + n2 + b],
+                             boxes[fr + 3 * n1 + b]),
                             kc, cc, mu, eps2, margin, band, second)
                         f[px + b] += fx
                         f[py + b] += fy
