@@ -98,7 +98,7 @@ def row(r, num_bodies, b0):
     return uint64(r) * uint64(num_bodies) + uint64(b0)
 
 
-COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, about 10 s) ..."
+COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, a few seconds) ..."
 
 
 class _Announce(event.Listener):
