@@ -14,13 +14,23 @@ from gymnasium.vector.utils import batch_space
 from numba import njit
 
 from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.physics.body import CELL_SIZE_RANGE, voxel_mask
 from msenv.physics.params import RANGES, check_integer, check_range
 from msenv.physics.simulator import MAX_BODIES, MAX_SUBSTEPS, compiled_call, real_array
 from msenv.tasks.base import Task, check_choice, check_interval
 
 ACTION_MODES = ("stiffness", "force")
 FORCE_MODES = ("particle", "body")
-BODIES = ("cube", "four_cubes")
+BODY_PRESETS = {
+    "cube": None,  # Body.cube(size, resolution)
+    "four_cubes": None,  # the seed's 2 x 1 x 2 slab
+    "two_cubes": (2, "row"),
+    "row_of_four": (4, "row"),
+    "tower_of_three": (3, "tower"),
+    "slab_of_nine": (9, "slab"),
+}
+"""body= names: the seed's two, and attached cubes (count, layout) of edge `size`"""
+BODIES = tuple(BODY_PRESETS)
 OBSERVATION_LIMIT = 1.0e3
 """bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
 UNSTABLE_PENALTY = 10.0
@@ -66,20 +76,36 @@ def _observation_tail(stiffness, extras, low, high, out, column):
             out[b, column + 3 + e] = min(max(extras[b, e], low[3 + e]), high[3 + e])
 
 
-def make_body(body: str, resolution: int, size: float) -> Body:
-    """The named body, its min corner at the origin."""
+def make_body(body, resolution: int, size: float) -> Body:
+    """The body named by a preset (BODY_PRESETS) or given as an (X, Y, Z) voxel mask of cells
+    of edge `size`, its min corner at the origin."""
+    if not isinstance(body, str):
+        try:
+            mask = voxel_mask("body", body)
+        except ValueError as error:
+            raise ValueError(f"body must be one of {', '.join(map(repr, BODIES))} or an "
+                             f"(X, Y, Z) voxel mask of bools: {error}") from None
+        if check_integer("resolution", resolution) != 1:
+            raise ValueError(f"resolution must be 1 for a voxel-mask body, got {resolution!r}")
+        return Body.from_voxels(mask, cell_size=check_range("size", size, *CELL_SIZE_RANGE,
+                                                             True, True))
     check_choice("body", body, BODIES)
     if body == "cube":
         return Body.cube(size=size, resolution=resolution)
     if check_integer("resolution", resolution) != 1:
-        raise ValueError(f"resolution must be 1 for body='four_cubes', got {resolution!r}")
-    return Body.four_cubes(size=size)
+        raise ValueError(f"resolution must be 1 for body={body!r}, got {resolution!r}")
+    if body == "four_cubes":
+        return Body.four_cubes(size=size)
+    count, layout = BODY_PRESETS[body]
+    return Body.attached_cubes(count, size=size, layout=layout)
 
 
 ENV_ARGUMENTS = {
-    "body": '"cube" or "four_cubes" (the seed\'s 2 x 1 x 2 slab of cubes)',
-    "resolution": "cells per cube edge, in [1, 64] (1 for four_cubes)",
-    "size": "edge of the cube (of each cube for four_cubes) in m",
+    "body": ('a preset: "cube", "four_cubes" (the seed\'s 2 x 1 x 2 slab), "two_cubes", '
+             '"row_of_four", "tower_of_three", "slab_of_nine" (attached cubes); or an '
+             '(X, Y, Z) bool voxel mask'),
+    "resolution": "cells per cube edge, in [1, 64] (1 for every other body)",
+    "size": "edge of the cube (of each cube, or voxel cell, for the other bodies) in m",
     "mass": "mass of every particle in kg, in [1e-6, 1e6]",
     "k_regular": "REGULAR (edge) spring constant in N/m, in [0, 1e9]",
     "k_face": "FACE (face diagonal) spring constant in N/m, in [0, 1e9]",

@@ -306,3 +306,35 @@ def test_hold_height_frames_show_the_target_height():
     renderer = Renderer(env.unwrapped.body, width=96, height=96)
     plain = renderer.render(env.unwrapped.sim.x[0])
     assert not np.array_equal(env.render(), plain)  # the env's frame has the target on it
+
+
+@pytest.mark.parametrize("body", ["two_cubes", "row_of_four", "tower_of_three", "slab_of_nine",
+                                  "voxels"])
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_body_preset_and_a_voxel_mask_make_an_env(env_id, body):
+    mask = np.zeros((3, 2, 2), dtype=bool)
+    mask[:, 0, :] = True
+    mask[1, 1, 1] = True  # an L-shaped robot-like body
+    env = gym.make(env_id, body=mask if body == "voxels" else body, size=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    n = env.unwrapped.body.num_particles
+    assert env.observation_space.shape == (6 + 6 * n + 3 + 2,)
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert np.isfinite(obs).all() and np.isfinite(reward)
+
+
+@pytest.mark.parametrize("body, match", [
+    ("pyramid", "body must be one of 'cube', 'four_cubes', 'two_cubes'"),
+    (np.zeros((2, 2, 2), dtype=bool), "at least one filled cell"),
+    (np.ones((2, 2)), "voxel mask"),
+    (np.full((1, 1, 1), 0.5), "voxel mask"),
+])
+def test_bad_bodies_are_named(body, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("msenv/HoldHeight-v0", body=body)
+    with pytest.raises(ValueError, match="resolution must be 1"):
+        gym.make("msenv/HoldHeight-v0", body="two_cubes", resolution=2)
