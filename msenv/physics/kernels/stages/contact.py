@@ -107,6 +107,32 @@ def triangle_frame(q0, q1, q2):
 
 
 @njit(inline="always", **JIT)
+def face_projection(p, q0, q1, q2, frame, margin, band, second):
+    """The particle's height over the triangle, the barycentric weights of its projection,
+    and whether it is in contact (over the triangle, within margin outside to band inside)."""
+    nx, ny, nz, inv = frame  # triangle_frame's, computed once per substep
+    e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
+    e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
+    rx, ry, rz = p[0] - q0[0], p[1] - q0[1], p[2] - q0[2]
+    height = rx * nx + ry * ny + rz * nz
+    # Barycentric weights of the projection p - height n in the triangle's plane.
+    sx, sy, sz = rx - height * nx, ry - height * ny, rz - height * nz
+    w2 = ((e1[1] * sz - e1[2] * sy) * nx + (e1[2] * sx - e1[0] * sz) * ny
+          + (e1[0] * sy - e1[1] * sx) * nz) * inv
+    w1 = ((sy * e2[2] - sz * e2[1]) * nx + (sz * e2[0] - sx * e2[2]) * ny
+          + (sx * e2[1] - sy * e2[0]) * nz) * inv
+    w0 = 1.0 - w1 - w2
+    # The outer edges count to the triangle, and a little past them (TOLERANCE); the quad's
+    # diagonal (w1 = 0 in the first triangle, w2 = 0 in the second) to the first only, and
+    # exactly, so that no point of the quad counts twice or falls between its triangles.
+    first = second == 0
+    on_face = ((w0 >= -TOLERANCE) & (w1 >= (0.0 if first else -TOLERANCE))
+               & ((w2 >= -TOLERANCE) if first else (w2 > 0.0)))
+    within = on_face & (height < margin) & (height > -band)
+    return height, w0, w1, w2, within
+
+
+@njit(inline="always", **JIT)
 def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, band, second):
     """The contact forces between a particle at p (velocity vp) and a triangle q0, q1, q2
     (vertex velocities v0, v1, v2; `frame` its triangle_frame), all tuples of scalars: the
@@ -115,28 +141,9 @@ def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, 
     within the band."""
     e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
-    nx, ny, nz, inv = frame  # triangle_frame's, computed once per substep
-    rx, ry, rz = p[0] - q0[0], p[1] - q0[1], p[2] - q0[2]
-    height = rx * nx + ry * ny + rz * nz
-    # Barycentric weights of the projection p - height n in the triangle's plane.
-    sx, sy, sz = rx - height * nx, ry - height * ny, rz - height * nz
-    c1x = e1[1] * sz - e1[2] * sy
-    c1y = e1[2] * sx - e1[0] * sz
-    c1z = e1[0] * sy - e1[1] * sx
-    c2x = sy * e2[2] - sz * e2[1]
-    c2y = sz * e2[0] - sx * e2[2]
-    c2z = sx * e2[1] - sy * e2[0]
-    w2 = (c1x * nx + c1y * ny + c1z * nz) * inv
-    w1 = (c2x * nx + c2y * ny + c2z * nz) * inv
-    w0 = 1.0 - w1 - w2
+    nx, ny, nz, inv = frame
+    height, w0, w1, w2, within = face_projection(p, q0, q1, q2, frame, margin, band, second)
     depth = margin - height  # the push begins `margin` outside the face
-    # The outer edges count to the triangle, and a little past them (TOLERANCE); the quad's
-    # diagonal (w1 = 0 in the first triangle, w2 = 0 in the second) to the first only, and
-    # exactly, so that no point of the quad counts twice or falls between its triangles.
-    first = second == 0
-    on_face = ((w0 >= -TOLERANCE) & (w1 >= (0.0 if first else -TOLERANCE))
-               & ((w2 >= -TOLERANCE) if first else (w2 > 0.0)))
-    within = on_face & (depth > 0.0) & (height > -band)
     ux = vp[0] - (w0 * v0[0] + w1 * v1[0] + w2 * v2[0])
     uy = vp[1] - (w0 * v0[1] + w1 * v1[1] + w2 * v2[1])
     uz = vp[2] - (w0 * v0[2] + w1 * v1[2] + w2 * v2[2])
@@ -162,11 +169,10 @@ def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, 
 
 
 @njit(inline="always", **JIT)
-def edge_law(p0, p1, q0, q1, u0, u1, w0, w1, kc, cc, mu, eps2, margin):
-    """The push between two edges p0-p1 and q0-q1 (end velocities u0, u1 and w0, w1; all
-    3-tuples) that come within `margin` of each other: along the line between their closest
-    points, with friction. The forces on the four ends (12 numbers: p0, p1, q0, q1), which
-    keep momentum and angular momentum."""
+def edge_closest(p0, p1, q0, q1, margin):
+    """The closest points of edges p0-p1 and q0-q1 (3-tuples): (s, t, c, distance, close,
+    a, b, e, denominator, crossing), c being the vector from the second's closest point to the
+    first's, `close` whether they are within margin with both points inside their edges."""
     d1 = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
     d2 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     r = (p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2])
@@ -186,14 +192,26 @@ def edge_law(p0, p1, q0, q1, u0, u1, w0, w1, kc, cc, mu, eps2, margin):
     cy = r[1] + s * d1[1] - t * d2[1]
     cz = r[2] + s * d1[2] - t * d2[2]
     distance = np.sqrt(cx * cx + cy * cy + cz * cz)
+    close = interior & (distance < margin)
+    return s, t, (cx, cy, cz), distance, close, a, b, e, denominator, crossing, d1, d2
+
+
+@njit(inline="always", **JIT)
+def edge_law(p0, p1, q0, q1, u0, u1, w0, w1, kc, cc, mu, eps2, margin):
+    """The push between two edges p0-p1 and q0-q1 (end velocities u0, u1 and w0, w1; all
+    3-tuples) that come within `margin` of each other: along the line between their closest
+    points, with friction. The forces on the four ends (12 numbers: p0, p1, q0, q1), which
+    keep momentum and angular momentum."""
+    s, t, cv, distance, close, a, b, e, denominator, crossing, d1, d2 = edge_closest(
+        p0, p1, q0, q1, margin)
     inv = 1.0 / distance if distance > 0.0 else 0.0
-    nx, ny, nz = cx * inv, cy * inv, cz * inv
+    nx, ny, nz = cv[0] * inv, cv[1] * inv, cv[2] * inv
     ux = u0[0] + s * (u1[0] - u0[0]) - w0[0] - t * (w1[0] - w0[0])
     uy = u0[1] + s * (u1[1] - u0[1]) - w0[1] - t * (w1[1] - w0[1])
     uz = u0[2] + s * (u1[2] - u0[2]) - w0[2] - t * (w1[2] - w0[2])
     vn = ux * nx + uy * ny + uz * nz
     push = kc * (margin - distance) - cc * vn
-    normal = push if interior & (distance < margin) & (push > 0.0) else 0.0
+    normal = push if close & (push > 0.0) else 0.0
     tx, ty, tz = ux - vn * nx, uy - vn * ny, uz - vn * nz
     slip = mu * normal / np.sqrt(tx * tx + ty * ty + tz * tz + eps2)
     fx, fy, fz = normal * nx - slip * tx, normal * ny - slip * ty, normal * nz - slip * tz
@@ -235,6 +253,13 @@ def _add_edge_contacts(x, v, f, edges, first_a, last_a, first_c, last_c, boxes, 
                 continue
             rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
             rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
+            touching = 0  # in how many envs: the forces' pass only if in any
+            for b in range(m):
+                hit = edge_closest(_point(x, rp0, nb, b), _point(x, rp1, nb, b),
+                                   _point(x, rq0, nb, b), _point(x, rq1, nb, b), margin)[4]
+                touching += 1 if hit else 0
+            if touching == 0:
+                continue
             for b in range(m):
                 f0x, f0y, f0z, f1x, f1y, f1z, g0x, g0y, g0z, g1x, g1y, g1z = edge_law(
                     _point(x, rp0, nb, b), _point(x, rp1, nb, b), _point(x, rq0, nb, b),
@@ -318,6 +343,18 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
                     r1 = row(3 * triangles[t, 1], nb, b0)
                     r2 = row(3 * triangles[t, 2], nb, b0)
                     fr = row(frames + 4 * t, nb, b0)
+                    touching = 0  # in how many envs: the forces' pass only if in any
+                    for b in range(m):
+                        hit = face_projection(
+                            (x[px + b], x[py + b], x[pz + b]),
+                            (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b]),
+                            (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b]),
+                            (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b]),
+                            (boxes[fr + b], boxes[fr + n1 + b], boxes[fr + n2 + b],
+                             boxes[fr + 3 * n1 + b]), margin, band, second)[4]
+                        touching += 1 if hit else 0
+                    if touching == 0:
+                        continue
                     for b in range(m):
                         fx, fy, fz, g0x, g0y, g0z, g1x, g1y, g1z, g2x, g2y, g2z = contact_law(
                             (x[px + b], x[py + b], x[pz + b]),
