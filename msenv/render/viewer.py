@@ -4,6 +4,9 @@ The seed was a C++/FLTK demo: buttons to create a cube or four attached cubes, c
 show instructions, change the time step, the mass size and the spring thickness, and quit; sliders
 for the particle mass and the three spring constants. Here it is a matplotlib window: the scene is
 drawn by `Renderer` and shown with imshow, next to `matplotlib.widgets` buttons and sliders.
+Besides the seed's bodies it creates any number (1 to MAX_ATTACHED) of attached cubes in a row,
+a tower or a slab. The bodies collide: each new one is dropped from above the scene and lands on
+the bodies already there (`msenv.render.scene.Scene`).
 
 All the behaviour is in `Viewer`'s methods; the buttons, sliders, keys and the animation timer only
 call them, so tests drive the viewer headless with the Agg backend (and a fake clock).
@@ -23,9 +26,10 @@ import numpy as np
 from msenv.physics import Body, PhysicsParams, Simulator, SpringType
 from msenv.render.renderer import (SPRING_COLORINGS, SPRING_TYPE_COLORS, STYLES, Renderer,
                                    strain_colors)
+from msenv.render.scene import LAYOUTS, MAX_ATTACHED, Scene
 
-__all__ = ["Viewer", "HumanWindow", "combine_bodies", "main", "window_problem",
-           "TIME_STEP_FACTOR", "SIZE_FACTOR", "RATE_WINDOW"]
+__all__ = ["Viewer", "HumanWindow", "main", "window_problem", "TIME_STEP_FACTOR", "SIZE_FACTOR",
+           "RATE_WINDOW", "LAYOUTS", "MAX_ATTACHED"]
 
 TIME_STEP_FACTOR = 2.0
 """the time-step buttons multiply or divide dt by this"""
@@ -36,10 +40,19 @@ FRAME_SECONDS = 1.0 / 30.0
 RATE_WINDOW = 1.0
 """wall-clock seconds over which the real-time factor is measured"""
 
-# (name, button label, keys, Viewer method, description): the buttons, top to bottom.
+# (name, button label, keys, Viewer method, description): the buttons, in the order of the
+# instructions; those in ATTACHED_CONTROLS sit beside the scene, the others down the left side.
 CONTROLS = (
-    ("cube", "Cube", ("c",), "add_cube", "create a cube in mid-air"),
-    ("four_cubes", "Four cubes", ("f",), "add_four_cubes", "create four attached cubes in mid-air"),
+    ("cube", "Cube", ("c",), "add_cube", "drop a cube onto the scene"),
+    ("four_cubes", "Four cubes", ("f",), "add_four_cubes",
+     "drop four attached cubes (2 x 1 x 2) onto the scene"),
+    ("attached", "Attached", ("a",), "add_attached",
+     "drop the attached body described beside the scene"),
+    ("fewer_cubes", "Cubes -", ("[",), "fewer_cubes", "one cube fewer in the next attached body"),
+    ("more_cubes", "Cubes +", ("]",), "more_cubes",
+     f"one cube more in the next attached body (up to {MAX_ATTACHED})"),
+    ("layout", "Layout", ("l",), "cycle_layout",
+     f"next layout of the attached body: {', '.join(LAYOUTS)}"),
     ("clear", "Clear", ("x",), "clear", "remove every body"),
     ("instructions", "Instructions", ("i",), "toggle_instructions", "show / hide this list"),
     ("faster", "Time step x2", ("+", "="), "faster",
@@ -59,6 +72,10 @@ CONTROLS = (
      "colour the springs by type or by strain"),
     ("quit", "Quit", ("q", "escape"), "quit", "close the viewer"),
 )
+ATTACHED_CONTROLS = ("fewer_cubes", "more_cubes", "layout", "attached")
+"""the buttons of the next attached body, two by two beside the scene, under its description"""
+ATTACHED_DEFAULT = (4, "row")
+"""the first attached body's cube count and layout"""
 
 # (PhysicsParams field, label, low, high, unit, log scale): the sliders, top to bottom. A log-scale
 # slider moves along log10 of the value (stiffness spans decades); every slider shows the value
@@ -92,7 +109,8 @@ def instructions() -> str:
     lines = ["Controls (button: keys - what it does)", ""]
     for _, label, keys, _, description in CONTROLS:
         lines.append(f"{label}: {' or '.join(keys)} - {description}")
-    lines += ["", "Sliders: particle mass, the three spring constants in N/m (log-scale",
+    lines += ["", "New bodies appear above the scene and fall onto the bodies there.",
+              "Sliders: particle mass, the three spring constants in N/m (log-scale",
               "sliders), spring damping and drag; they apply at once to every body."]
     return "\n".join(lines)
 
@@ -147,28 +165,21 @@ def window_problem() -> str | None:
     return "\n".join(lines)
 
 
-def combine_bodies(bodies) -> Body:
-    """One Body made of several separate ones (their indices offset); they do not collide."""
-    offsets = np.cumsum([0] + [body.num_particles for body in bodies[:-1]])
-    return Body(np.concatenate([body.positions for body in bodies]),
-                np.concatenate([body.springs + o for body, o in zip(bodies, offsets)]),
-                np.concatenate([body.spring_types for body in bodies]),
-                np.concatenate([body.cells + o for body, o in zip(bodies, offsets)]),
-                np.concatenate([body.faces + o for body, o in zip(bodies, offsets)]))
-
-
 class Viewer:
     """The seed program's scene and controls in one matplotlib figure.
 
     Arguments:
         params: `PhysicsParams` of every body; the defaults when None.
         style: the initial view style, one of STYLES.
-        seed: seed of the generator that places new bodies.
+        seed: seed of the generator that jitters where new bodies appear.
         frame_size: (width, height) of the rendered scene in pixels.
         cube_size: edge of a created cube in m (the four attached cubes use the same edge).
         spring_colors: the initial spring colouring, one of SPRING_COLORINGS.
         clock: returns wall-clock seconds (time.perf_counter when None); read once per frame to
             measure the real-time factor.
+
+    The bodies are one colliding `Scene` (see msenv.render.scene): a new body appears above
+    the scene, at rest, and falls onto the bodies there.
 
     Each frame takes a fixed number of substeps (FRAME_SECONDS at the initial time step), so
     the time-step buttons speed the animation up or slow it down, as in the seed. The
@@ -183,14 +194,12 @@ class Viewer:
         from matplotlib.widgets import Button, Slider
 
         self._plt = plt
-        self.params = PhysicsParams() if params is None else params
+        self.scene = Scene(params, seed=seed, cube_size=cube_size)
         self.substeps_per_frame = max(1, int(round(FRAME_SECONDS / self.params.dt)))
         # Wall-clock seconds per frame: the simulated time of a frame at the initial time step.
         self.frame_interval = self.substeps_per_frame * self.params.dt
-        self.cube_size = float(cube_size)
-        self._rng = np.random.default_rng(seed)
-        self.bodies: list[Body] = []
-        self.sim: Simulator | None = None
+        self.cube_size = self.scene.cube_size
+        self.attached_count, self.attached_layout = ATTACHED_DEFAULT
         self.time = 0.0
         self.closed = False
         self._timer = None
@@ -209,8 +218,9 @@ class Viewer:
         self._image_axes.set_axis_off()
         self._image = self._image_axes.imshow(self.renderer.render(), interpolation="nearest")
         self.status_line = self.figure.text(0.16, 0.95, "", family="monospace", fontsize=9)
-        self.rate_text = self.figure.text(0.735, 0.62, "", va="top", family="monospace",
+        self.rate_text = self.figure.text(0.735, 0.55, "", va="top", family="monospace",
                                           fontsize=8)
+        self.attached_text = self.figure.text(0.735, 0.735, "", va="bottom", fontsize=8)
         self.figure.text(0.735, 0.34, "keys: in ( ) on the buttons\ni: all controls",
                          va="bottom", fontsize=8, color="0.35")
         self._help = self.figure.text(0.43, 0.61, instructions(), ha="center", va="center",
@@ -222,8 +232,14 @@ class Viewer:
 
         self.buttons = {}
         height, gap = 0.052, 0.0155
-        for row, (name, label, keys, method, _) in enumerate(CONTROLS):
-            axes = self.figure.add_axes((0.01, 0.93 - row * (height + gap) - height, 0.13, height))
+        left = [control for control in CONTROLS if control[0] not in ATTACHED_CONTROLS]
+        places = {name: (0.01, 0.93 - row * (height + gap) - height, 0.13, height)
+                  for row, (name, *_) in enumerate(left)}
+        for k, name in enumerate(ATTACHED_CONTROLS):
+            row, column = divmod(k, 2)
+            places[name] = (0.735 + column * 0.125, 0.685 - row * 0.06, 0.12, 0.045)
+        for name, label, keys, method, _ in CONTROLS:
+            axes = self.figure.add_axes(places[name])
             button = Button(axes, button_label(label, keys))
             button.on_clicked(lambda event, method=method: getattr(self, method)())
             self.buttons[name] = button
@@ -246,59 +262,78 @@ class Viewer:
 
     # --------------------------------------------------------------------------- the scene
     @property
+    def params(self) -> PhysicsParams:
+        """The `PhysicsParams` of the scene and of the bodies created later."""
+        return self.scene.params
+
+    @property
+    def bodies(self) -> list[Body]:
+        """The bodies created, in order, each at the place it appeared."""
+        return self.scene.bodies
+
+    @property
+    def sim(self) -> Simulator | None:
+        """The simulator of the whole scene (one `Body.combine` scene); None when empty."""
+        return self.scene.sim
+
+    @property
     def num_particles(self) -> int:
         """Particles in the scene, over all bodies."""
-        return sum(body.num_particles for body in self.bodies)
+        return self.scene.num_particles
 
     def add_cube(self) -> Body:
-        """Create a cube in mid-air at a free spot; returns it (at its starting place)."""
+        """Drop a cube onto the scene; returns it (at its starting place)."""
         return self._add(Body.cube(self.cube_size))
 
     def add_four_cubes(self) -> Body:
-        """Create the seed's four attached cubes (2 x 1 x 2) in mid-air at a free spot."""
+        """Drop the seed's four attached cubes (2 x 1 x 2) onto the scene."""
         return self._add(Body.four_cubes(self.cube_size))
+
+    def add_attached(self) -> Body:
+        """Drop attached_count attached cubes in attached_layout onto the scene."""
+        return self._add(Body.attached_cubes(self.attached_count, self.cube_size,
+                                             layout=self.attached_layout))
+
+    def set_attached(self, count: int | None = None, layout: str | None = None) -> None:
+        """Choose the next attached body: `count` cubes (1 to MAX_ATTACHED) in `layout` (one of
+        LAYOUTS); None keeps one."""
+        if count is not None:
+            if isinstance(count, bool) or not isinstance(count, (int, np.integer)) \
+                    or not 1 <= count <= MAX_ATTACHED:
+                raise ValueError(f"count must be an integer in [1, {MAX_ATTACHED}], got {count!r}")
+            self.attached_count = int(count)
+        if layout is not None:
+            if layout not in LAYOUTS:
+                raise ValueError(f"layout must be one of {', '.join(map(repr, LAYOUTS))}, "
+                                 f"got {layout!r}")
+            self.attached_layout = layout
+        self.redraw()
+
+    def fewer_cubes(self) -> int:
+        """One cube fewer in the next attached body (at least 1); returns the count."""
+        self.set_attached(max(1, self.attached_count - 1))
+        return self.attached_count
+
+    def more_cubes(self) -> int:
+        """One cube more in the next attached body (at most MAX_ATTACHED); returns the count."""
+        self.set_attached(min(MAX_ATTACHED, self.attached_count + 1))
+        return self.attached_count
+
+    def cycle_layout(self) -> str:
+        """Switch the next attached body to the next of LAYOUTS; returns it."""
+        self.set_attached(layout=LAYOUTS[(LAYOUTS.index(self.attached_layout) + 1) % len(LAYOUTS)])
+        return self.attached_layout
 
     def clear(self) -> None:
         """Remove every body."""
-        self.bodies, self.sim = [], None
+        self.scene.clear()
         self.renderer.set_body(None)
         self.redraw()
 
-    def _free_offset(self, body: Body) -> np.ndarray:
-        """(3,) translation in m that puts `body` in mid-air, clear of the bodies already there."""
-        extent = body.positions.max(axis=0) - body.positions.min(axis=0)
-        boxes = []
-        if self.sim is not None:
-            start = 0
-            for other in self.bodies:
-                points = self.sim.x[0, start:start + other.num_particles]
-                boxes.append((points.min(axis=0), points.max(axis=0)))
-                start += other.num_particles
-        gap = 0.25 * self.cube_size
-        for _ in range(100):
-            low = np.array([self._rng.uniform(-1.5, 1.5), self._rng.uniform(1.0, 2.5),
-                            self._rng.uniform(-1.5, 1.5)]) * self.cube_size
-            high = low + extent
-            if all(np.any(high + gap < b_low) or np.any(b_high + gap < low)
-                   for b_low, b_high in boxes):
-                return low - body.positions.min(axis=0)
-        # A crowded scene: stack the new body above everything.
-        top = max(b_high[1] for _, b_high in boxes)
-        return np.array([0.0, top + gap, 0.0]) - body.positions.min(axis=0)
-
     def _add(self, body: Body) -> Body:
-        """Put `body` into the scene at a free spot in mid-air, at rest; the others carry on."""
-        body = body.translated(self._free_offset(body))
-        if self.sim is None:
-            x, v = np.zeros((0, 3)), np.zeros((0, 3))
-        else:
-            x, v = self.sim.x[0], self.sim.v[0]
-        self.bodies.append(body)
-        combined = combine_bodies(self.bodies)
-        self.sim = Simulator(combined, self.params)
-        self.sim.reset(positions=np.concatenate([x, body.positions]),
-                       velocities=np.concatenate([v, np.zeros_like(body.positions)]))
-        self.renderer.set_body(combined)
+        """Drop `body` onto the scene, at rest; the others carry on as they were."""
+        body = self.scene.add(body)
+        self.renderer.set_body(self.scene.body)
         self.redraw()
         return body
 
@@ -306,7 +341,7 @@ class Viewer:
     def step(self) -> None:
         """Advance the physics by one frame (substeps_per_frame time steps) and redraw."""
         if self.sim is not None:
-            self.sim.step(self.substeps_per_frame)
+            self.scene.step(self.substeps_per_frame)
             self.time += self.substeps_per_frame * self.params.dt
         self._record_frame()
         self.redraw()
@@ -379,9 +414,7 @@ class Viewer:
 
     def _set_param(self, field: str, value: float) -> None:
         """Change one PhysicsParams field for the scene and the bodies created later."""
-        self.params = self.params.replace(**{field: float(value)})
-        if self.sim is not None:
-            self.sim.update_params(**{field: float(value)})
+        self.scene.set_param(field, float(value))
         self._show_on_slider(field, float(value))
         self.redraw()
 
@@ -477,6 +510,9 @@ class Viewer:
             f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms"
             f"   bodies: {len(self.bodies)}   particles: {self.num_particles}"
             + ("   UNSTABLE: clear (x) or lower the time step (-)" if unstable else ""))
+        self.attached_text.set_text(
+            f"next attached body: {self.attached_count} "
+            f"cube{'s' if self.attached_count > 1 else ''}, {self.attached_layout}")
         rate = self.real_time_factor
         self.rate_text.set_text(
             "real-time factor: measuring" if rate is None else
@@ -558,8 +594,8 @@ def main(argv=None) -> None:
                         help="initial spring colouring: by type or by strain")
     parser.add_argument("--seed", type=int, default=0, help="seed for where new bodies appear")
     parser.add_argument("--headless-screenshot", type=Path, metavar="PATH",
-                        help="without a display: add a cube and four cubes, simulate 1.5 s, "
-                             "save the window to PATH and exit")
+                        help="without a display: drop a cube and then four cubes onto it, "
+                             "simulate 1.5 s, save the window to PATH and exit")
     args = parser.parse_args(argv)
     if args.headless_screenshot is not None:
         import matplotlib
@@ -567,8 +603,10 @@ def main(argv=None) -> None:
         matplotlib.use("Agg")
         viewer = Viewer(style=args.style, seed=args.seed, spring_colors=args.spring_colors)
         viewer.add_cube()
+        for _ in range(int(round(0.75 / FRAME_SECONDS))):
+            viewer.step()
         viewer.add_four_cubes()
-        for _ in range(int(round(1.5 / FRAME_SECONDS))):
+        for _ in range(int(round(0.75 / FRAME_SECONDS))):
             viewer.step()
         print(f"wrote {viewer.screenshot(args.headless_screenshot)}")
         viewer.quit()

@@ -15,8 +15,9 @@ from matplotlib.colors import to_rgb  # noqa: E402
 
 from msenv.physics import SpringType  # noqa: E402
 from msenv.render.renderer import SPRING_TYPE_COLORS, strain_colors  # noqa: E402
-from msenv.render.viewer import (CONTROLS, RATE_WINDOW, SIZE_FACTOR, TIME_STEP_FACTOR,  # noqa: E402
-                                 Viewer, instructions)
+from msenv.render.scene import DROP_HEIGHT, JITTER  # noqa: E402
+from msenv.render.viewer import (CONTROLS, MAX_ATTACHED, RATE_WINDOW, SIZE_FACTOR,  # noqa: E402
+                                 TIME_STEP_FACTOR, Viewer, instructions)
 
 
 @pytest.fixture
@@ -67,16 +68,181 @@ def test_four_cubes_button_adds_four_attached_cubes(viewer):
     assert viewer.sim.body.num_cells == 1 + 4
 
 
-def test_new_bodies_appear_in_mid_air_apart(viewer):
+def test_new_bodies_appear_above_the_scene_with_a_gap_and_at_rest(viewer):
+    # Replaces the seed-era test that new bodies appear 1 to 2.5 m up, apart from each other:
+    # now each is dropped DROP_HEIGHT above what lies under it, the floor for the first.
     for _ in range(3):
         viewer.add_cube()
+    x, gap = viewer.sim.x[0], DROP_HEIGHT * viewer.cube_size
+    bottoms = [x[k:k + 8, 1].min() for k in (0, 8, 16)]
+    tops = [x[k:k + 8, 1].max() for k in (0, 8, 16)]
+    assert bottoms[0] == pytest.approx(gap)
+    assert bottoms[1] == pytest.approx(tops[0] + gap)
+    assert bottoms[2] == pytest.approx(tops[1] + gap)
+    np.testing.assert_array_equal(viewer.sim.v, 0.0)
+    centres = [x[k:k + 8, [0, 2]].mean(axis=0) for k in (0, 8, 16)]
+    assert np.abs(centres[0]).max() <= JITTER * viewer.cube_size
+    assert np.abs(centres[1] - centres[0]).max() <= JITTER * viewer.cube_size
+
+
+def test_a_body_beside_the_footprint_does_not_raise_the_drop(viewer):
+    # Two 3 m towers standing on the floor 5 m either side of the centroid, where a cube drops.
+    viewer.set_attached(count=3, layout="tower")
+    for side in (-1, 1):
+        tower = viewer.add_attached()
+        x = viewer.sim.x[0].copy()
+        low, high = tower.positions.min(axis=0), tower.positions.max(axis=0)
+        foot = np.array([0.5 * (low[0] + high[0]), low[1], 0.5 * (low[2] + high[2])])
+        x[-tower.num_particles:] = tower.positions - foot + (5.0 * side, 0.0, 0.0)
+        viewer.sim.x = x
+    cube = viewer.add_cube()
+    assert np.abs(cube.positions[:, [0, 2]].mean(axis=0)).max() <= JITTER * viewer.cube_size
+    assert cube.positions[:, 1].min() == pytest.approx(DROP_HEIGHT * viewer.cube_size)
+
+
+def test_adding_a_body_keeps_the_others_state_and_the_parameters(viewer):
+    viewer.add_cube()
+    viewer.set_slider("mass", 2.5)
+    viewer.set_slider("k_face", 1e3)
+    for _ in range(5):
+        viewer.step()
+    x, v = viewer.sim.x[0].copy(), viewer.sim.v[0].copy()
+    assert np.abs(v).max() > 0.1  # falling
+    viewer.add_four_cubes()
+    np.testing.assert_array_equal(viewer.sim.x[0, :8], x)
+    np.testing.assert_array_equal(viewer.sim.v[0, :8], v)
+    np.testing.assert_array_equal(viewer.sim.v[0, 8:], 0.0)
+    np.testing.assert_allclose(viewer.sim.mass, [2.5])
+    assert viewer.sim.stiffness[0, SpringType.FACE] == pytest.approx(1e3)
+    assert viewer.sim.body.num_components == 2
+
+
+def inside_another_body(body, x):
+    """Whether any particle lies strictly inside another component's volume (x: (N, 3)).
+
+    A component's volume is bounded by its outer faces, each split as the contact stage splits
+    it, into the triangles (0, 1, 2) and (0, 2, 3); a point is inside when the solid angles of
+    the triangles seen from it add up to 4 pi (winding number 1), computed with van Oosterom
+    and Strackee's formula."""
+    triangles = np.concatenate([body.faces[:, [0, 1, 2]], body.faces[:, [0, 2, 3]]])
+    owner = body.components[triangles[:, 0]]
+    for component in range(body.num_components):
+        corners = x[triangles[owner == component]]  # (T, 3, 3)
+        low, high = corners.min(axis=(0, 1)), corners.max(axis=(0, 1))
+        points = x[body.components != component]
+        points = points[((points > low) & (points < high)).all(axis=1)]  # (P, 3)
+        r = corners[None] - points[:, None, None]  # (P, T, 3, 3)
+        length = np.linalg.norm(r, axis=-1)  # (P, T, 3)
+        a, b, c = r[..., 0, :], r[..., 1, :], r[..., 2, :]
+        la, lb, lc = length[..., 0], length[..., 1], length[..., 2]
+        triple = (a * np.cross(b, c)).sum(axis=-1)
+        dots = (la * lb * lc + (a * b).sum(axis=-1) * lc + (a * c).sum(axis=-1) * lb
+                + (b * c).sum(axis=-1) * la)
+        winding = 2.0 * np.arctan2(triple, dots).sum(axis=-1) / (4.0 * np.pi)  # (P,)
+        if (winding > 0.5).any():
+            return True
+    return False
+
+
+def test_the_inside_check_finds_a_particle_inside_another_body():
+    from msenv.physics import Body
+
+    scene = Body.combine(Body.cube(), Body.cube().translated((0.0, 1.5, 0.0)))
+    x = scene.positions.copy()
+    assert not inside_another_body(scene, x)
+    x[8] = (0.5, 0.9, 0.5)  # a corner of the upper cube sunk into the lower one
+    assert inside_another_body(scene, x)
+
+
+def test_three_cubes_dropped_in_turn_stack_and_come_to_rest():
+    # At half the default time step (the "-" key): at 1 ms the floor's regularized friction
+    # under a three-cube stack (mu N / friction_velocity past the explicit limit 2 m / dt for
+    # N > 40 N at 1 kg) makes the bottom corners chatter at about 1 cm/s; see the next test.
+    viewer = Viewer(frame_size=(160, 120))
+    try:
+        press(viewer, "-")
+        stack_three_cubes(viewer)
+    finally:
+        viewer.quit()
+
+
+@pytest.mark.xfail(strict=True, reason="at the default 1 ms time step, the floor friction under "
+                   "a three-cube stack chatters at about 1 cm/s (msenv.physics floor stage)")
+def test_three_cubes_dropped_in_turn_come_to_rest_at_the_default_time_step():
+    viewer = Viewer(frame_size=(160, 120))
+    try:
+        stack_three_cubes(viewer)
+    finally:
+        viewer.quit()
+
+
+def stack_three_cubes(viewer):
+    """Press Cube three times, each cube falling onto the previous one, then let the stack
+    settle: never inside each other, stacked, every particle slower than 1 cm/s in the end."""
+    frame = viewer.substeps_per_frame
+    for count in (1, 2, 3):
+        press(viewer, "c")
+        assert len(viewer.bodies) == count
+        for _ in range(int(1.5 / (frame * viewer.params.dt))):  # 1.5 s to land
+            viewer.scene.step(frame)  # the physics of viewer.step(), without drawing
+            assert not inside_another_body(viewer.sim.body, viewer.sim.x[0])
+        viewer.step()
+    for _ in range(20):  # 20 s to settle
+        viewer.scene.step(round(1.0 / viewer.params.dt))
+        assert not inside_another_body(viewer.sim.body, viewer.sim.x[0])
     x = viewer.sim.x[0]
-    assert (x[:, 1] > 0.9).all()
-    boxes = [(x[k:k + 8].min(axis=0), x[k:k + 8].max(axis=0)) for k in (0, 8, 16)]
-    for i in range(3):
-        for j in range(i):
-            apart = np.any(boxes[i][1] < boxes[j][0]) or np.any(boxes[j][1] < boxes[i][0])
-            assert apart
+    size = viewer.cube_size
+    for k in range(3):  # each cube on the one below (within the contact margin and sag)
+        cube = x[8 * k:8 * k + 8]
+        assert cube[:, 1].min() == pytest.approx(k * size, abs=0.1 * size)
+        assert cube[:, 1].max() == pytest.approx((k + 1) * size, abs=0.1 * size)
+    assert np.linalg.norm(viewer.sim.v[0], axis=1).max() < 0.01
+    assert not viewer.sim.unstable[0]
+
+
+def test_count_and_layout_controls_choose_the_next_attached_body(viewer):
+    assert (viewer.attached_count, viewer.attached_layout) == (4, "row")
+    assert viewer.attached_text.get_text() == "next attached body: 4 cubes, row"
+    press(viewer, "]")
+    click(viewer, "more_cubes")
+    assert viewer.attached_count == 6
+    press(viewer, "a")
+    body = viewer.bodies[-1]
+    assert body.num_cells == viewer.sim.body.num_cells == 6
+    np.testing.assert_allclose(np.ptp(body.positions, axis=0), (6, 1, 1))
+    press(viewer, "l")
+    assert viewer.attached_layout == "tower"
+    press(viewer, "[")
+    assert viewer.attached_text.get_text() == "next attached body: 5 cubes, tower"
+    click(viewer, "attached")
+    assert viewer.bodies[-1].num_cells == 5 and viewer.sim.body.num_cells == 11
+    np.testing.assert_allclose(np.ptp(viewer.bodies[-1].positions, axis=0), (1, 5, 1))
+    click(viewer, "layout")
+    assert viewer.attached_layout == "slab"
+    press(viewer, "a")
+    assert viewer.bodies[-1].num_cells == 5 and viewer.sim.body.num_cells == 16
+    assert np.ptp(viewer.bodies[-1].positions, axis=0)[1] == pytest.approx(1.0)
+    press(viewer, "l")
+    assert viewer.attached_layout == "row"
+    assert viewer.sim.body.num_components == 3
+
+
+def test_attached_count_stays_within_its_range(viewer):
+    for _ in range(5):
+        press(viewer, "[")
+    assert viewer.attached_count == 1
+    assert viewer.attached_text.get_text() == "next attached body: 1 cube, row"
+    viewer.set_attached(MAX_ATTACHED - 1)
+    for _ in range(3):
+        click(viewer, "more_cubes")
+    assert viewer.attached_count == MAX_ATTACHED == 64
+    assert viewer.add_attached().num_cells == 64
+    for count in (0, 65, 2.5, True):
+        with pytest.raises(ValueError, match="count"):
+            viewer.set_attached(count)
+    with pytest.raises(ValueError, match="layout"):
+        viewer.set_attached(layout="ring")
+    assert (viewer.attached_count, viewer.attached_layout) == (64, "row")
 
 
 def test_clear_button_empties_the_scene(viewer):
