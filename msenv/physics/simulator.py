@@ -166,8 +166,10 @@ class Simulator:
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
                     self._members, self._member_start, self._edges, self._edge_start)
-        boxes = np.zeros((6 * (count + len(self._triangles) + len(self._edges))
-                          + 4 * len(self._triangles)) * p if count > 1 else 0)
+        # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
+        # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
+        boxes = (np.zeros((6 * (count + len(self._triangles) + len(self._edges))
+                           + 4 * len(self._triangles)) * p) if count > 1 else np.zeros((0, 0)))
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
                    self._store_unstable, self._store_time, boxes)
         self._kernel_args = (state, bodies, topology, self._prm, buffers)

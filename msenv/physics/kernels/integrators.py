@@ -30,7 +30,7 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
                                           W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
                                           W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
 from msenv.physics.kernels.stages.base import add_base, base_force
-from msenv.physics.kernels.stages.contact import add_contact
+from msenv.physics.kernels.stages.contact import contact_stage
 from msenv.physics.kernels.stages.floor import (add_floor, contact_rows, floor_jacobian,
                                                 floor_normal, floor_operator_diagonal,
                                                 floor_parameters, friction_slip)
@@ -47,8 +47,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_base(state, bodies, prm, nb, b0, b1, topology[5], f)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    if topology[9].shape[0] > 2:  # two components or more
-        add_contact(state, topology, prm, nb, b0, b1, f, buffers[6])
+    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
 
@@ -78,8 +77,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     cfx, cfy, cfz, cn = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    if topology[9].shape[0] > 2:  # two components or more
-        add_contact(state, topology, prm, nb, b0, b1, f, buffers[6])
+    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     for b in range(m):
         scratch[health + b] = 0.0
         scratch[fastest + b] = 0.0

@@ -34,7 +34,8 @@ self-contact of one component.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, uint64
+from numba import njit, types, uint64
+from numba.extending import overload
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
                                           CONTACT_MU, DISTINCT, FRICTION_V, JIT, row)
@@ -47,7 +48,7 @@ rounding; well below margin / cell edge (0.05), so that a face never pushes a pa
 rests on the next face sideways"""
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
     """boxes rows box..box + 5 = (min x, y, z, max x, y, z) over particles members[first:last]."""
     for axis in range(3):
@@ -64,7 +65,7 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
                 boxes[high + b] = max(boxes[high + b], x[r + b])
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, margin):
     """In how many envs the point (rows px, py, pz of x) lies inside box `box` +- margin."""
     count = 0
@@ -78,7 +79,7 @@ def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, margin):
     return count
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
     touching = 0
@@ -106,7 +107,7 @@ def triangle_frame(q0, q1, q2):
     return nx * inv, ny * inv, nz * inv, inv
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def face_projection(p, q0, q1, q2, frame, margin, band, second):
     """The particle's height over the triangle, the barycentric weights of its projection,
     and whether it is in contact (over the triangle, within margin outside to band inside)."""
@@ -168,7 +169,7 @@ def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, 
             l2 * nx - w2 * fx, l2 * ny - w2 * fy, l2 * nz - w2 * fz)
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def edge_closest(p0, p1, q0, q1, margin):
     """The closest points of edges p0-p1 and q0-q1 (3-tuples): (s, t, c, distance, close,
     a, b, e, denominator, crossing), c being the vector from the second's closest point to the
@@ -242,7 +243,7 @@ def _point(a, r, nb, b):
     return a[r + b], a[r + uint64(nb) + b], a[r + uint64(2 * nb) + b]
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def _add_edge_contacts(x, v, f, edges, first_a, last_a, first_c, last_c, boxes, edge_box, nb,
                        b0, m, kc, cc, mu, eps2, margin):
     """The edge pushes between edges first_a..last_a of one component and first_c..last_c of
@@ -380,3 +381,23 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
                         f[r2 + b] += g2x
                         f[r2 + n1 + b] += g2y
                         f[r2 + n2 + b] += g2z
+
+
+def contact_stage(state, topology, prm, nb, b0, b1, f, boxes):
+    """add_contact for a scene of several components, nothing for one body.
+
+    Chosen when the caller compiles, by the type of `boxes`: the Simulator passes a flat
+    (1-D) buffer for a scene and a 2-D empty one for a single body, whose kernels then never
+    compile the contact stage (it is most of a cold first step's compile time)."""
+
+
+@overload(contact_stage, jit_options=JIT)
+def _contact(state, topology, prm, nb, b0, b1, f, boxes):
+    if isinstance(boxes, types.Array) and boxes.ndim == 1:
+        def scene(state, topology, prm, nb, b0, b1, f, boxes):
+            add_contact(state, topology, prm, nb, b0, b1, f, boxes)
+        return scene
+
+    def single(state, topology, prm, nb, b0, b1, f, boxes):
+        pass
+    return single
