@@ -1,4 +1,4 @@
-"""Generates the README's pictures: docs/cube_landing.gif and docs/viewer.png.
+"""Generates the README's pictures: docs/cube_landing.gif, docs/stacking.gif and docs/viewer.png.
 
 Run `python -m msenv.render.figures [--out docs]`; the pictures are made, not drawn by hand.
 """
@@ -8,12 +8,21 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.render.gif import write_gif
 from msenv.render.renderer import Renderer
+from msenv.render.scene import Scene
 
 GIF_FPS = 25
 GIF_SECONDS = 2.0
+STACKING_BODIES = ((9, "slab"), (5, "row"), (2, "tower"), (1, "row"))
+"""(attached cubes, layout) of the bodies dropped in turn in stacking.gif"""
+STACKING_INTERVAL = 1.0
+"""simulated seconds between two bodies of stacking.gif"""
+STACKING_REST = 1.5
+"""simulated seconds stacking.gif goes on after the last body"""
 
 
 def cube_landing(path: Path, size: int = 320) -> Path:
@@ -30,20 +39,59 @@ def cube_landing(path: Path, size: int = 320) -> Path:
     return write_gif(frames, path, fps=GIF_FPS)
 
 
+def stacking(path: Path, size: int = 320, fps: int = 20) -> Path:
+    """Attached cubes of STACKING_BODIES dropped in turn onto each other, as the viewer drops
+    them (`Scene`), shaded view, to `path`.
+
+    The scene is simulated first, so that a still camera can look at the middle of the final
+    stack from the distance that fits its tallest moment: the view stays as bodies appear,
+    instead of following the centroid and backing off each time.
+    """
+    scene = Scene(seed=1)
+    substeps = int(round(1.0 / (fps * scene.params.dt)))
+    frames_per_body = int(round(STACKING_INTERVAL * fps))
+    states = []  # (scene Body, positions) per frame
+    for count, layout in STACKING_BODIES:
+        scene.add(Body.attached_cubes(count, layout=layout))
+        for _ in range(frames_per_body):
+            states.append((scene.body, scene.positions.copy()))
+            scene.step(substeps)
+    for _ in range(int(round(STACKING_REST * fps))):
+        states.append((scene.body, scene.positions.copy()))
+        scene.step(substeps)
+    final = states[-1][1]
+    view = dict(width=size, height=size, elevation=25.0, look_at=final[:, [0, 2]].mean(axis=0),
+                look_height=0.5 * final[:, 1].max())
+    fit = Renderer(None, distance=1e-3, **view)
+    distance = max(np.linalg.norm(np.subtract(*fit.camera(x)[:2])) for _, x in states)
+    renderer = Renderer(None, style="shaded", distance=distance, mass_size=3.5,
+                        spring_width=1.0, **view)
+    frames = []
+    for body, x in states:
+        if body is not renderer.body:
+            renderer.set_body(body)
+        frames.append(renderer.render(x))
+    return write_gif(frames, path, fps=fps)
+
+
 def viewer_screenshot(path: Path) -> Path:
-    """The viewer, headless, with a few bodies landing in the shaded view, saved to `path`."""
+    """The viewer, headless, in the shaded view: four cubes, a cube landed on them and three
+    attached cubes falling onto it, saved to `path`."""
     import matplotlib
 
     matplotlib.use("Agg")
     from msenv.render.viewer import Viewer
 
     viewer = Viewer(style="shaded", seed=3)
-    viewer.add_cube()
     viewer.add_four_cubes()
-    for _ in range(15):
+    for _ in range(30):
         viewer.step()
     viewer.add_cube()
-    for _ in range(12):
+    for _ in range(30):
+        viewer.step()
+    viewer.set_attached(3, "row")
+    viewer.add_attached()
+    for _ in range(6):
         viewer.step()
     viewer.screenshot(path)
     viewer.quit()
@@ -51,12 +99,13 @@ def viewer_screenshot(path: Path) -> Path:
 
 
 def main(argv=None) -> None:
-    """Write cube_landing.gif and viewer.png into --out (default docs/)."""
+    """Write cube_landing.gif, stacking.gif and viewer.png into --out (default docs/)."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("docs"), help="folder for the pictures")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     for path in (cube_landing(args.out / "cube_landing.gif"),
+                 stacking(args.out / "stacking.gif"),
                  viewer_screenshot(args.out / "viewer.png")):
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
 

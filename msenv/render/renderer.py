@@ -94,6 +94,8 @@ class Renderer:
         fov: vertical field of view in degrees.
         look_height: height in m the camera looks at; it follows the body's centroid in x and z
             only, so a falling body moves down the image.
+        look_at: None (follow the centroid), or the fixed (x, z) in m the camera looks at (at
+            look_height): a still view of a scene whose bodies come and go.
         light: (3,) direction towards the light (normalized here).
         ambient, diffuse: Lambertian shading, intensity = ambient + diffuse * max(0, n . light).
 
@@ -106,6 +108,7 @@ class Renderer:
                  spring_width: float = 1.5, show_springs_on_shaded: bool = True,
                  strain_range: float = 0.2, azimuth: float = 35.0, elevation: float = 22.0,
                  distance: float = 4.5, fov: float = 45.0, look_height: float = 0.6,
+                 look_at=None,
                  light=(0.6, 1.0, 0.8), ambient: float = 0.45, diffuse: float = 0.6):
         self.width = check_integer("width", width, 16)
         self.height = check_integer("height", height, 16)
@@ -126,6 +129,16 @@ class Renderer:
                                          math.sin(elevation),
                                          math.cos(elevation) * math.cos(azimuth)])
         self.look_height = float(look_height)
+        if look_at is not None:
+            try:
+                point = np.array(look_at, dtype=np.float64)
+            except (TypeError, ValueError):
+                point = np.zeros(0)
+            if point.shape != (2,) or not np.isfinite(point).all():
+                raise ValueError(f"look_at must be None or a finite (x, z) pair in m, "
+                                 f"got {look_at!r}")
+            look_at = point
+        self.look_at = look_at
         light = np.asarray(light, dtype=np.float64)
         if light.shape != (3,) or light[1] <= 0:
             raise ValueError(f"light must be a (3,) direction pointing up (y > 0), got {light!r}")
@@ -224,11 +237,14 @@ class Renderer:
         """Eye (3,) and look-at point (3,) in m, and the (3, 3) camera basis (rows: right, up,
         forward).
 
-        positions: (N, 3) in m; the camera looks at them from the configured direction, backing
-        off from the nominal distance until their bounding sphere fits in the view, and the
-        outline of `target_height` (m) too when one is given.
+        positions: (N, 3) in m; the camera looks at their centroid in x and z (or at the fixed
+        look_at) from the configured direction, backing off from the nominal distance until
+        their bounding sphere fits in the view, and the outline of `target_height` (m) too when
+        one is given.
         """
-        if len(positions):
+        if self.look_at is not None:
+            look_at = np.array([self.look_at[0], self.look_height, self.look_at[1]])
+        elif len(positions):
             centroid = positions.mean(axis=0)
             look_at = np.array([centroid[0], self.look_height, centroid[2]])
         else:

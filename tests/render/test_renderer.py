@@ -87,6 +87,28 @@ def test_empty_scene_renders_the_floor():
     assert not body_mask(frame).any()
 
 
+def test_a_fixed_look_at_keeps_the_view_still_as_the_body_moves():
+    body = Body.cube()
+    renderer = Renderer(body, width=SIZE, height=SIZE, look_at=(2.0, -1.0), look_height=0.8,
+                        distance=30.0)
+    follow = Renderer(body, width=SIZE, height=SIZE, look_height=0.8, distance=30.0)
+    for shift in [(0.0, 0.0, 0.0), (1.5, 0.3, -0.7)]:
+        eye, look_at, _ = renderer.camera(body.positions + shift)
+        np.testing.assert_allclose(look_at, (2.0, 0.8, -1.0))
+        assert np.linalg.norm(eye - look_at) == pytest.approx(30.0)
+    moved = body.positions + (1.0, 0.0, 0.0)
+    np.testing.assert_allclose(follow.camera(moved)[1], (1.5, 0.8, 0.5))  # the centroid's x, z
+    # The floor and its grid stay where they were: only the body and its shadow move.
+    frames = renderer.render(body.positions), renderer.render(moved)
+    shadow = [np.abs(f.astype(float) - 255 * np.array(SHADOW)).max(axis=-1) < 40 for f in frames]
+    moving = body_mask(frames[0]) | body_mask(frames[1]) | shadow[0] | shadow[1]
+    np.testing.assert_array_equal(frames[0][~moving], frames[1][~moving])
+    assert (frames[0] != frames[1]).any()
+    for bad in [(1.0,), (0.0, np.nan), "centre"]:
+        with pytest.raises(ValueError, match="look_at"):
+            Renderer(body, width=SIZE, height=SIZE, look_at=bad)
+
+
 def test_wrong_positions_shape_is_an_error(falling_cube):
     with pytest.raises(ValueError, match="positions must have shape"):
         Renderer(falling_cube.body, width=SIZE, height=SIZE).render(np.zeros((3, 3)))
