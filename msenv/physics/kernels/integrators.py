@@ -31,9 +31,9 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
                                           W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
 from msenv.physics.kernels.stages.base import add_base, base_force
 from msenv.physics.kernels.stages.contact import contact_stage
-from msenv.physics.kernels.stages.floor import (add_floor, contact_rows, floor_jacobian,
-                                                floor_normal, floor_operator_diagonal,
-                                                floor_parameters, friction_slip)
+from msenv.physics.kernels.stages.floor import (add_floor, apply_floor, contact_rows,
+                                                floor_jacobian, floor_normal,
+                                                floor_operator_diagonal, floor_parameters)
 from msenv.physics.kernels.stages.muscles import add_muscles
 from msenv.physics.kernels.stages.springs import add_springs, spring_jacobians, spring_operator
 
@@ -74,7 +74,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     health = row(S_HEALTH, nb, b0)
     fastest = row(S_FASTEST, nb, b0)
     normal_row = row(S_NORMAL, nb, b0)
-    cfx, cfy, cfz, cn = contact_rows(nb, b0)
+    rows = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
@@ -95,17 +95,8 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
             touching += 1 if normal > 0.0 else 0
         if touching > 0:
             for b in range(m):
-                normal = scratch[normal_row + b]
-                vx = v[rx + b]
-                vz = v[rz + b]
-                slip = friction_slip(normal, vx, vz, mu, eps2)
-                f[rx + b] -= slip * vx
-                f[ry + b] += normal
-                f[rz + b] -= slip * vz
-                contact[cfx + b] -= slip * vx
-                contact[cfy + b] += normal
-                contact[cfz + b] -= slip * vz
-                contact[cn + b] += normal
+                apply_floor(f, contact, rx, ry, rz, rows, b, scratch[normal_row + b], v[rx + b],
+                            v[rz + b], mu, eps2, 1.0)
         for b in range(m):
             step = scratch[h + b]
             scale = step * inv_mass[rm + b]  # 0 for a pinned particle: it keeps its velocity

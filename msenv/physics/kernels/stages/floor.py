@@ -44,6 +44,22 @@ def friction_slip(normal, vx, vz, mu, eps2):
     return mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
 
 
+@njit(inline="always", **JIT)
+def apply_floor(f, contact, rx, ry, rz, rows, b, normal, vx, vz, mu, eps2, record):
+    """Add the floor force of normal force `normal` and tangential velocity (vx, vz) on a
+    particle (rows rx, ry, rz of f; body b) to f, and `record` times it to the contact record
+    (rows = contact_rows)."""
+    slip = friction_slip(normal, vx, vz, mu, eps2)
+    f[rx + b] -= slip * vx
+    f[ry + b] += normal
+    f[rz + b] -= slip * vz
+    cfx, cfy, cfz, cn = rows
+    contact[cfx + b] -= record * (slip * vx)
+    contact[cfy + b] += record * normal
+    contact[cfz + b] -= record * (slip * vz)
+    contact[cn + b] += record * normal
+
+
 @njit(**DISTINCT)
 def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
     """f += the floor force on every free particle of bodies b0..b1, and `record` (1.0 or
@@ -52,7 +68,7 @@ def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
     free, particles = topology[4], topology[5]
     m = uint64(b1 - b0)
     kf, cf, mu, eps2 = floor_parameters(prm)
-    cfx, cfy, cfz, cn = contact_rows(nb, b0)
+    rows = contact_rows(nb, b0)
     for i in particles:
         if free[i] == 0.0:
             continue
@@ -61,16 +77,8 @@ def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
         rz = ry + uint64(nb)
         for b in range(m):
             normal = floor_normal(x[ry + b], v[ry + b], kf, cf)
-            vx = v[rx + b]
-            vz = v[rz + b]
-            slip = friction_slip(normal, vx, vz, mu, eps2)
-            f[rx + b] -= slip * vx
-            f[ry + b] += normal
-            f[rz + b] -= slip * vz
-            contact[cfx + b] -= record * (slip * vx)
-            contact[cfy + b] += record * normal
-            contact[cfz + b] -= record * (slip * vz)
-            contact[cn + b] += record * normal
+            apply_floor(f, contact, rx, ry, rz, rows, b, normal, v[rx + b], v[rz + b], mu, eps2,
+                        record)
 
 
 @njit(**DISTINCT)
