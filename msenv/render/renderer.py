@@ -326,6 +326,17 @@ class Renderer:
         dashed square at that height around the body's footprint (`target_outline`), labelled
         "target"; None draws none.
         """
+        self._draw(positions, strain, target_height)
+        return canvas_rgb(self.canvas)
+
+    def render_rgba(self, positions=None, strain=None, *, target_height=None) -> np.ndarray:
+        """The frame of `render` as (H, W, 4) uint8 RGBA (opaque), a copy of the canvas: what
+        matplotlib's imshow draws fastest, as the viewer does every frame."""
+        self._draw(positions, strain, target_height)
+        return np.array(self.canvas.buffer_rgba())
+
+    def _draw(self, positions, strain, target_height) -> None:
+        """Check the arguments of `render` and draw the frame on the canvas."""
         body = self.body
         count = 0 if body is None else body.num_particles
         positions = (np.zeros((0, 3)) if positions is None
@@ -349,7 +360,6 @@ class Renderer:
             self._springs.set_segments([])
             self._masses.set_offsets(np.zeros((0, 2)))
         self.canvas.draw()
-        return canvas_rgb(self.canvas)
 
     def _draw_target(self, positions: np.ndarray, target_height: float | None) -> None:
         """The dashed target outline for `positions` (N, 3) in m and its label, or none."""

@@ -184,7 +184,9 @@ class Viewer:
     Each frame takes a fixed number of substeps (FRAME_SECONDS at the initial time step), so
     the time-step buttons speed the animation up or slow it down, as in the seed. The
     real-time factor on screen is measured: simulated seconds advanced per wall-clock second
-    over the last RATE_WINDOW.
+    over the last RATE_WINDOW. A frame redraws only the scene, the status line, the rate (and
+    the instructions when shown) over a saved picture of the rest of the window (blitting); a
+    control draws the whole window.
     """
 
     def __init__(self, params: PhysicsParams | None = None, style: str = "springs",
@@ -216,7 +218,8 @@ class Viewer:
         # The scene on the left of the space beside the buttons; legend and rate to its right.
         self._image_axes = self.figure.add_axes((0.16, 0.30, 0.6, 0.62), anchor="W")
         self._image_axes.set_axis_off()
-        self._image = self._image_axes.imshow(self.renderer.render(), interpolation="nearest")
+        self._image = self._image_axes.imshow(self.renderer.render_rgba(),
+                                              interpolation="nearest")
         self.status_line = self.figure.text(0.16, 0.95, "", family="monospace", fontsize=9)
         self.rate_text = self.figure.text(0.735, 0.55, "", va="top", family="monospace",
                                           fontsize=8)
@@ -229,6 +232,17 @@ class Viewer:
                                       bbox=dict(boxstyle="round", facecolor="white", alpha=0.92))
         self.legend = None
         self._update_legend()
+        # What changes every frame is drawn over a saved picture of the rest of the window
+        # (blitting): redrawing every widget would cost several times the scene itself.
+        self._animated = sorted([self._image, self.status_line, self.rate_text, self._help],
+                                key=lambda artist: artist.get_zorder())
+        for artist in self._animated:
+            artist.set_animated(True)
+        self._background = None  # the window without the animated artists, from the last draw
+        self._saving = False
+        self.full_draws = 0
+        """how many times the whole window was drawn (a frame only blits the animated parts)"""
+        self.figure.canvas.mpl_connect("draw_event", self._on_draw)
 
         self.buttons = {}
         height, gap = 0.052, 0.0155
@@ -344,7 +358,7 @@ class Viewer:
             self.scene.step(self.substeps_per_frame)
             self.time += self.substeps_per_frame * self.params.dt
         self._record_frame()
-        self.redraw()
+        self.redraw(full=False)
 
     def _record_frame(self) -> None:
         """Note the wall-clock and simulated time of a frame, forgetting those past the window."""
@@ -499,12 +513,16 @@ class Viewer:
         """Whether the list of controls is on screen."""
         return self._help.get_visible()
 
-    def redraw(self) -> None:
-        """Render the scene into the window and update the status line."""
+    def redraw(self, full: bool = True) -> None:
+        """Render the scene into the window and update the status line.
+
+        full: draw the whole window (after a control changed); False redraws only the scene,
+        the status line and the real-time factor over the saved rest of the window.
+        """
         if self.closed:
             return
         positions = None if self.sim is None else self.sim.x[0]
-        self._image.set_data(self.renderer.render(positions))
+        self._image.set_data(self.renderer.render_rgba(positions))
         unstable = self.sim is not None and bool(self.sim.unstable[0])
         self.status_line.set_text(
             f"t = {self.time:6.2f} s   dt = {1e3 * self.params.dt:.3g} ms"
@@ -518,12 +536,42 @@ class Viewer:
             "real-time factor: measuring" if rate is None else
             f"real-time factor: {rate[0]:.2f}\n(simulated s per wall-clock s,\n"
             f" measured over the last {rate[1]:.1f} s)")
-        self.figure.canvas.draw_idle()
+        canvas = self.figure.canvas
+        if full or self._background is None:
+            canvas.draw_idle()
+        else:
+            canvas.restore_region(self._background)
+            self._draw_animated()
+            canvas.blit(self.figure.bbox)
+
+    def _on_draw(self, event) -> None:
+        """After a full draw (which leaves the animated artists out): save the picture of the
+        window without them, then draw them on it."""
+        if self._saving or event.canvas is not self.figure.canvas:
+            return
+        self.full_draws += 1
+        self._background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
+        self._draw_animated()
+
+    def _draw_animated(self) -> None:
+        for artist in self._animated:
+            self.figure.draw_artist(artist)
 
     def screenshot(self, path) -> Path:
         """Save the whole viewer window (scene, buttons, sliders) as an image file; returns path."""
         path = Path(path)
-        self.figure.savefig(path, dpi=self.figure.dpi)
+        # A saved figure leaves out animated artists: drawn with the rest this once, and not
+        # again on top by _on_draw.
+        self._saving = True
+        for artist in self._animated:
+            artist.set_animated(False)
+        try:
+            self.figure.savefig(path, dpi=self.figure.dpi)
+        finally:
+            for artist in self._animated:
+                artist.set_animated(True)
+            self._saving = False
+            self._background = None  # savefig may have drawn the canvas at another size
         return path
 
     # ------------------------------------------------------------------------------ running

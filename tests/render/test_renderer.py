@@ -44,6 +44,17 @@ def test_identical_states_give_identical_frames(falling_cube):
     np.testing.assert_array_equal(first, other.render(falling_cube.x[0]))
 
 
+def test_rgba_frames_are_the_rgb_frames_made_opaque(falling_cube):
+    renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE // 2, style="shaded")
+    rgba = renderer.render_rgba(falling_cube.x[0])
+    assert rgba.shape == (SIZE // 2, SIZE, 4) and rgba.dtype == np.uint8
+    np.testing.assert_array_equal(rgba[..., :3], renderer.render(falling_cube.x[0]))
+    assert (rgba[..., 3] == 255).all()
+    kept = rgba.copy()
+    renderer.render(falling_cube.x[0] + 0.2)
+    np.testing.assert_array_equal(rgba, kept)  # a copy, not the canvas that changed
+
+
 def test_frame_changes_when_state_changes(falling_cube):
     renderer = Renderer(falling_cube.body, width=SIZE, height=SIZE)
     before = renderer.render(falling_cube.x[0])

@@ -435,6 +435,43 @@ def test_screenshot_is_saved(viewer, tmp_path):
         assert image.size == (1000, 660)
 
 
+def window_pixels(viewer):
+    """(H, W, 4) copy of what the window's canvas shows."""
+    return np.asarray(viewer.figure.canvas.buffer_rgba()).copy()
+
+
+@pytest.mark.parametrize("instructions_shown", [False, True])
+def test_a_frame_redraws_only_the_scene_and_shows_what_a_full_draw_would(viewer,
+                                                                        instructions_shown):
+    viewer.add_cube()
+    if instructions_shown:
+        press(viewer, "i")  # the list stays on top of the scene
+    draws = viewer.full_draws
+    for _ in range(3):
+        viewer.step()
+    assert viewer.full_draws == draws  # blitted: the widgets were not drawn again
+    blitted = window_pixels(viewer)
+    viewer.figure.canvas.draw()
+    assert viewer.full_draws == draws + 1
+    np.testing.assert_array_equal(blitted, window_pixels(viewer))
+    press(viewer, "]")  # a control draws the whole window
+    assert viewer.full_draws == draws + 2
+
+
+def test_screenshot_shows_the_window_as_drawn(viewer, tmp_path):
+    from PIL import Image
+
+    viewer.add_cube()
+    for _ in range(3):
+        viewer.step()
+    shown = window_pixels(viewer)
+    with Image.open(viewer.screenshot(tmp_path / "viewer.png")) as image:
+        saved = np.asarray(image.convert("RGBA"))
+    np.testing.assert_array_equal(saved, shown)
+    viewer.step()  # and the animation goes on after it
+    assert viewer.full_draws >= 1
+
+
 def test_human_window_shows_frames_and_closes():
     import matplotlib.pyplot as plt
 
