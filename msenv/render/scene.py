@@ -85,10 +85,13 @@ class Scene:
         offset[[0, 2]] = centre - 0.5 * (low + high)[[0, 2]]
         ground = 0.0
         if len(x):
-            # A cell lies within the box of its eight corners, and so do its outer faces:
-            # everything whose box reaches under the footprint (and its margin) counts.
-            corners = x[self.body.cells]  # (C, 8, 3)
-            cell_low, cell_high = corners.min(axis=1), corners.max(axis=1)
+            # A cell lies within the box of its eight corners, and so do its outer faces; a
+            # spring within the box of its two ends (all of a cloth or a rope, which have no
+            # cells): every cell, spring or particle whose box reaches under the footprint (and
+            # its margin) counts.
+            cells, ends = x[self.body.cells], x[self.body.springs]  # (C, 8, 3), (S, 2, 3)
+            cell_low = np.concatenate([cells.min(axis=1), ends.min(axis=1), x])  # (C + S + N, 3)
+            cell_high = np.concatenate([cells.max(axis=1), ends.max(axis=1), x])
             margin = FOOTPRINT_MARGIN * size
             foot_low = low[[0, 2]] + offset[[0, 2]] - margin
             foot_high = high[[0, 2]] + offset[[0, 2]] + margin

@@ -47,3 +47,12 @@ def test_parameters_apply_to_the_scene_and_to_later_bodies():
     scene.clear()
     assert scene.sim is None and scene.num_particles == 0 and scene.positions.shape == (0, 3)
     scene.step(10)  # an empty scene steps too
+
+
+def test_a_body_without_cells_counts_by_its_springs():
+    scene = Scene()
+    rod = Body(np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[0, 1]]), np.array([0]))
+    rod = scene.add(rod)  # dropped from DROP_HEIGHT above the floor
+    assert rod.positions[:, 1] == pytest.approx([DROP_HEIGHT, DROP_HEIGHT])
+    cube = scene.add(Body.cube())  # over the rod's middle, where it has no particle
+    assert cube.positions[:, 1].min() == pytest.approx(2 * DROP_HEIGHT)
