@@ -132,7 +132,8 @@ class Simulator:
         self._base_mass = np.ones((b, n))  # what set_mass set, before the relative masses
         self._actuation = np.zeros((body.num_actuators, b))  # (A, B): the kernel's order
         self._muscle_entry = None
-        self._flat_muscle_rest = self._flat_muscle_inv_rest = None
+        self._flat_muscle_rest = self._store_muscle_rest.reshape(-1)
+        self._flat_muscle_inv_rest = self._store_muscle_inv_rest.reshape(-1)
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
         self._store_unstable, self._unstable = storage(fill=False, dtype=np.bool_)
         self._store_time, self._time = storage()
@@ -320,29 +321,31 @@ class Simulator:
             raise ValueError("actuation needs a body with muscles (Body.from_voxels(..., "
                              "actuated=...)); this one has none")
         a = actuation if actuation.__class__ is np.ndarray else real_array("actuation", actuation)
-        if a.shape != shape or a.dtype != np.float64:
+        # The compiled call takes one array type only: C-ordered float64 (B, A).
+        if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
             a = real_array("actuation", a)
             if a.shape != shape:
                 raise ValueError(f"actuation must have shape {shape}, got {a.shape}")
-            a = a.astype(np.float64)
+            a = np.ascontiguousarray(a, dtype=np.float64)
         if not self._update_muscles(a):
             raise ValueError("actuation must be in [-1, 1] (and finite)")
 
     def _update_muscles(self, new=None) -> bool:
-        """Store the (B, A) actuation `new` (None: keep the current one) and set the actuated
-        springs' rest lengths from it; False if it is out of range (then nothing changed).
-        Compiled and called directly, as the kernel is: it runs every step of a muscle task."""
+        """Store the (B, A) C-ordered actuation `new` (None: keep the current one) and set the
+        actuated springs' rest lengths from it; False if it is out of range (then nothing
+        changed). Compiled and called directly, as the kernel is: it runs every step of a
+        muscle task."""
         if self._muscle_rest0.size == 0:
             return True
-        args = (self._actuation.T if new is None else new, self._actuation,
-                self._muscle_weights, self._muscle_rest0, self._params.muscle_strength,
-                self._stride, self._flat_muscle_rest, self._flat_muscle_inv_rest)
+        args = (np.ascontiguousarray(self._actuation.T) if new is None else new,
+                self._actuation, self._muscle_weights, self._muscle_rest0,
+                self._params.muscle_strength, self._stride, self._flat_muscle_rest,
+                self._flat_muscle_inv_rest)
         if self._muscle_entry is None:
-            self._flat_muscle_rest = self._store_muscle_rest.reshape(-1)
-            self._flat_muscle_inv_rest = self._store_muscle_inv_rest.reshape(-1)
-            args = args[:6] + (self._flat_muscle_rest, self._flat_muscle_inv_rest)
             ok = compiled_call(set_actuation, *args)
-            self._muscle_entry = next(iter(set_actuation.overloads.values())).entry_point
+            overloads = set_actuation.overloads
+            self._muscle_entry = (next(iter(overloads.values())).entry_point
+                                  if len(overloads) == 1 else set_actuation)
             return ok
         return self._muscle_entry(*args)
 

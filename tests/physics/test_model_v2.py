@@ -356,6 +356,19 @@ def test_a_batch_equals_separate_runs_with_masses_pins_and_actuation(integrator)
         np.testing.assert_array_equal(batch.v[i], sim.v[0])
 
 
+def test_each_body_gets_its_own_actuation_in_any_array_order():
+    mask = np.ones((2, 1, 1), dtype=bool)
+    body = Body.from_voxels(mask, actuated=mask)
+    sim = Simulator(body, PhysicsParams(muscle_strength=0.4), num_envs=3)
+    a = np.array([[1.0, -1.0], [0.5, 0.0], [-0.2, 0.9]])
+    expected = body.rest_lengths * (1.0 + 0.4 * (a @ body.muscle_weights().T))
+    for given in (a, np.asfortranarray(a), a.tolist(), a.astype(np.float32)):
+        sim.reset()
+        sim.set_actuation(given)
+        np.testing.assert_allclose(sim.rest_lengths(), expected, rtol=1e-7)
+        np.testing.assert_allclose(sim.actuation, a, rtol=1e-7)
+
+
 def test_reset_relaxes_the_muscles():
     sim = muscle_cube()
     sim.set_actuation([[1.0]])
