@@ -204,6 +204,8 @@ class MassSpringVectorEnv(VectorEnv):
         self.render_size = (render_height, render_width)
         self.sim = Simulator(self.body, params, num_envs=self.num_envs)
         self.nominal_mass = params.mass
+        # Each env's particle mass as set_mass takes it (sim.mass is the mean particle mass).
+        self._masses = np.full(self.num_envs, params.mass)
         self.nominal_stiffness = np.array(params.stiffness)
         if self.stiffness_scale_range is not None:
             scaled = self.nominal_stiffness.max() * self.stiffness_scale_range[1]
@@ -267,7 +269,7 @@ class MassSpringVectorEnv(VectorEnv):
         if indices.size == 0:
             return
         positions, velocities = [], []
-        masses, stiffness = self.sim.mass, self.sim.stiffness
+        masses, stiffness = self._masses, self.sim.stiffness
         scales = np.ones(indices.size)
         # Each env's draws in a fixed order from its own generator: mass, stiffness, task.
         for n, i in enumerate(indices.tolist()):

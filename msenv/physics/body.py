@@ -253,6 +253,8 @@ class Body:
         """(S, A) weight of each actuator in each spring's rest length: a spring of several
         actuated cells takes the mean of their actuations (each cell counts once)."""
         weights = np.zeros((self.num_springs, self.num_actuators))
+        if self.num_actuators == 0:  # no muscles: no index of every spring to build
+            return weights
         index = {tuple(pair): s for s, pair in enumerate(np.sort(self.springs, axis=1))}
         for cell, actuator in zip(self.cells, self.cell_actuators):
             if actuator < 0:

@@ -48,6 +48,18 @@ def spring_rows(springs, s, nb, b0):
     return ix, ix + uint64(nb), ix + uint64(2 * nb), jx, jx + uint64(nb), jx + uint64(2 * nb)
 
 
+@njit(inline="always", **JIT)
+def add_pair(a, rows, b, wx, wy, wz):
+    """a's spring ends (rows = spring_rows) of body b: += w on the first, -= w on the second."""
+    ix, iy, iz, jx, jy, jz = rows
+    a[ix + b] += wx
+    a[iy + b] += wy
+    a[iz + b] += wz
+    a[jx + b] -= wx
+    a[jy + b] -= wy
+    a[jz + b] -= wz
+
+
 @njit(inline="always", **JIT)  # called every substep: see integrators
 def apply_springs(x, v, f, stretch_row, scratch, springs, types, first, last, k, rest,
                   inv_rest, per_body_rest, kd, beta, nb, b0, b1):
@@ -65,12 +77,7 @@ def apply_springs(x, v, f, stretch_row, scratch, springs, types, first, last, k,
                 x[ix + b] - x[jx + b], x[iy + b] - x[jy + b], x[iz + b] - x[jz + b],
                 v[ix + b] - v[jx + b], v[iy + b] - v[jy + b], v[iz + b] - v[jz + b],
                 k[kt + b], rest[lr], inv_rest[lr], kd, beta)
-            f[ix + b] += fx
-            f[iy + b] += fy
-            f[iz + b] += fz
-            f[jx + b] -= fx
-            f[jy + b] -= fy
-            f[jz + b] -= fz
+            add_pair(f, (ix, iy, iz, jx, jy, jz), b, fx, fy, fz)
             scratch[stretch_row + b] = max(scratch[stretch_row + b], ratio)
 
 
@@ -143,9 +150,4 @@ def spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, sig
             wx = lateral * dx + axial * ux
             wy = lateral * dy + axial * uy
             wz = lateral * dz + axial * uz
-            out[ix + b] += wx
-            out[iy + b] += wy
-            out[iz + b] += wz
-            out[jx + b] -= wx
-            out[jy + b] -= wy
-            out[jz + b] -= wz
+            add_pair(out, (ix, iy, iz, jx, jy, jz), b, wx, wy, wz)
