@@ -62,8 +62,8 @@ NUM_CONTACT = 5
 
 # _nrt=False: no reference counting. The kernels allocate nothing and take every array from
 # their caller, which keeps it alive; with counting on, each grouped argument unpacked and each
-# array handed to an inlined stage costs an atomic increment and decrement, which made a
-# substep of one small body half again as slow. queries.py allocates, and keeps counting.
+# array handed to an inlined stage costs an atomic increment and decrement, a large part of a
+# small body's substep. queries.py allocates, and keeps counting.
 JIT = dict(cache=True, error_model="numpy", _nrt=False)
 COUNTED = dict(cache=True, error_model="numpy")
 
