@@ -119,6 +119,11 @@ def contact_runner(scene: str, num_envs: int, apart: bool):
     if scene == "two cubes":
         body = Body.combine(Body.cube(), Body.cube().translated(
             (5.0, 0.0, 0.0) if apart else (0.0, 1.05, 0.0)))
+    elif scene.startswith("2 rows of"):  # a row of attached cubes resting on another
+        count = int(scene.split()[3])
+        cubes = Body.attached_cubes(count, layout="row")
+        body = Body.combine(cubes, cubes.translated((0.3, 0.0, 5.0) if apart
+                                                    else (0.3, 1.05, 0.0)))
     else:
         body = _pile(int(scene.split()[0]), apart)
     settle = Simulator(body, PhysicsParams())
@@ -136,9 +141,13 @@ def contact_runner(scene: str, num_envs: int, apart: bool):
 def contact_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
     """Scenes in contact against the same bodies far apart, measured interleaved."""
     rows = []
-    cases = ([("two cubes", 1), ("two cubes", 64), ("4 bodies", 1)] if quick else
+    # The rows of n cubes: the contact's cost per particle-substep stays level as n (and the
+    # particles in contact with it) grows when that cost grows linearly.
+    cases = ([("two cubes", 1), ("two cubes", 64), ("4 bodies", 1), ("2 rows of 4 cubes", 16),
+              ("2 rows of 16 cubes", 16)] if quick else
              [("two cubes", 1), ("two cubes", 1024), ("two cubes", 4096), ("4 bodies", 1),
-              ("4 bodies", 1024), ("16 bodies", 1), ("16 bodies", 256)])
+              ("4 bodies", 1024), ("16 bodies", 1), ("16 bodies", 256),
+              ("2 rows of 4 cubes", 64), ("2 rows of 16 cubes", 64), ("2 rows of 64 cubes", 64)])
     for scene, num_envs in cases:
         rates = interleaved({"contact": contact_runner(scene, num_envs, False),
                              "apart": contact_runner(scene, num_envs, True)}, repeats,

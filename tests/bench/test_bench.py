@@ -67,7 +67,8 @@ def test_physics_rows(result):
         assert row["cost_over_passive"] == pytest.approx(
             row["passive_particle_substeps_per_s"] / row["particle_substeps_per_s"])
     contact = [(r["scene"], r["num_envs"]) for r in rows if r["engine"] == "msenv-contact"]
-    assert contact == [("two cubes", 1), ("two cubes", 64), ("4 bodies", 1)]
+    assert contact == [("two cubes", 1), ("two cubes", 64), ("4 bodies", 1),
+                       ("2 rows of 4 cubes", 16), ("2 rows of 16 cubes", 16)]
     for row in rows:
         if row["engine"] == "msenv-contact":  # measured against the same bodies far apart
             assert row["contact_over_apart"] == pytest.approx(

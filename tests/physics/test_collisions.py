@@ -205,6 +205,29 @@ def test_a_batch_of_colliding_scenes_equals_separate_runs(integrator):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
 
 
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_a_batch_env_where_a_pair_does_not_touch_gets_nothing_from_it(integrator):
+    """Env 0: a cube resting on another. Env 1: the top cube far above, and one corner of the
+    bottom cube's top face moved to the face's centre, which flattens one of its triangles
+    (zero area; the first corner is off the quad's diagonal). The pair is evaluated in both envs since it touches in env 0; env 1 must
+    step exactly as a run of its own, not get 0 * inf = NaN from the flat triangle."""
+    params = PhysicsParams(integrator=integrator, gravity=0.0)
+    body = Body.combine(Body.cube(), Body.cube().translated((0.0, 1.04, 0.0)))
+    top = np.flatnonzero(np.isclose(body.positions[:8, 1], 1.0))[0]
+    start = np.repeat(body.positions[None], 2, axis=0)
+    start[1, 8:, 1] += 0.3  # apart in env 1
+    start[1, top] = (0.5, 1.0, 0.5)
+    batch = Simulator(body, params, num_envs=2)
+    batch.x = start
+    alone = Simulator(body, params)
+    alone.x = start[1:]
+    for _ in range(5):
+        batch.step(2)
+        alone.step(2)
+    assert not batch.unstable.any()
+    np.testing.assert_array_equal(batch.x[1], alone.x[0])
+
+
 def test_overlapping_bodies_cannot_be_combined():
     with pytest.raises(ValueError, match="the bodies overlap"):
         Body.combine(Body.cube(), Body.cube().translated((0.5, 0.5, 0.5)))

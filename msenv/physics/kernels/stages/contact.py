@@ -164,9 +164,22 @@ def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, 
           + (e1[0] * dy - e1[1] * dx) * nz) * inv
     l0 = -l1 - l2
     fx, fy, fz = normal * nx - slip * tx, normal * ny - slip * ty, normal * nz - slip * tz
-    return (fx, fy, fz, l0 * nx - w0 * fx, l0 * ny - w0 * fy, l0 * nz - w0 * fz,
-            l1 * nx - w1 * fx, l1 * ny - w1 * fy, l1 * nz - w1 * fz,
-            l2 * nx - w2 * fx, l2 * ny - w2 * fy, l2 * nz - w2 * fz)
+    return _only(normal > 0.0, (fx, fy, fz, l0 * nx - w0 * fx, l0 * ny - w0 * fy,
+                                l0 * nz - w0 * fz, l1 * nx - w1 * fx, l1 * ny - w1 * fy,
+                                l1 * nz - w1 * fz, l2 * nx - w2 * fx, l2 * ny - w2 * fy,
+                                l2 * nz - w2 * fz))
+
+
+@njit(inline="always", **JIT)
+def _only(touching, f):
+    """The 12 forces f where `touching`, else exact zeros: a pair evaluated in an env where it
+    does not touch (because it does in another env of the chunk) must add nothing, not
+    0 * inf = NaN from a triangle crushed flat there, so that a batch steps each env as a
+    run of its own would."""
+    return (f[0] if touching else 0.0, f[1] if touching else 0.0, f[2] if touching else 0.0,
+            f[3] if touching else 0.0, f[4] if touching else 0.0, f[5] if touching else 0.0,
+            f[6] if touching else 0.0, f[7] if touching else 0.0, f[8] if touching else 0.0,
+            f[9] if touching else 0.0, f[10] if touching else 0.0, f[11] if touching else 0.0)
 
 
 @njit(**JIT)
@@ -223,10 +236,11 @@ def edge_law(p0, p1, q0, q1, u0, u1, w0, w1, kc, cc, mu, eps2, margin):
     f2 = -slip * (tx * d2[0] + ty * d2[1] + tz * d2[2]) * distance
     lam = (e * f1 - b * f2) / denominator if crossing else 0.0
     kap = (a * f2 - b * f1) / denominator if crossing else 0.0
-    return ((1.0 - s) * fx - lam * nx, (1.0 - s) * fy - lam * ny, (1.0 - s) * fz - lam * nz,
-            s * fx + lam * nx, s * fy + lam * ny, s * fz + lam * nz,
-            (t - 1.0) * fx - kap * nx, (t - 1.0) * fy - kap * ny, (t - 1.0) * fz - kap * nz,
-            -t * fx + kap * nx, -t * fy + kap * ny, -t * fz + kap * nz)
+    return _only(normal > 0.0, ((1.0 - s) * fx - lam * nx, (1.0 - s) * fy - lam * ny,
+                                (1.0 - s) * fz - lam * nz, s * fx + lam * nx, s * fy + lam * ny,
+                                s * fz + lam * nz, (t - 1.0) * fx - kap * nx,
+                                (t - 1.0) * fy - kap * ny, (t - 1.0) * fz - kap * nz,
+                                -t * fx + kap * nx, -t * fy + kap * ny, -t * fz + kap * nz))
 
 
 @njit(inline="always", **JIT)
