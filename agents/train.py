@@ -179,11 +179,17 @@ def train(config: TrainConfig, run_dir, resume: bool = False, progress_bar: bool
     else:
         venv = _make_training_env(config, run_dir, None)
         model = algo_class("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
-                           tensorboard_log=_tensorboard(run_dir),
                            policy_kwargs=policy_kwargs(config), **config.hyperparameters)
         timesteps = config.total_timesteps
         wall_before = 0.0
     _write_config(config, run_dir)
+    # SB3 makes a logger of its own at learn() unless given one, and with it a new directory
+    # in the system's temp folder for every run (SB3-<time>), never removed: the run's own.
+    from stable_baselines3.common.logger import configure as configure_logger
+
+    tensorboard = _tensorboard(run_dir)
+    model.set_logger(configure_logger(tensorboard or str(run_dir),
+                                      ["tensorboard"] if tensorboard else []))
 
     start = time.perf_counter()
     model.learn(timesteps, callback=_callback(config, run_dir, history),

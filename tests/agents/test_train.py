@@ -42,6 +42,15 @@ def test_train_writes_a_complete_run_directory_and_eval_reproduces_it(tmp_path, 
     assert load_config(run / "config.yaml").env.num_envs == 4
 
 
+def test_train_leaves_no_logger_directory_in_the_temp_folder(tmp_path, monkeypatch):
+    """SB3's own logger would make an SB3-<time> directory there for every run."""
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(temp))
+    train_cli.main([str(CONFIGS[0]), "--out", str(tmp_path / "run"), *_tiny(CONFIGS[0])])
+    assert list(temp.glob("SB3-*")) == []
+
+
 def test_resume_continues_the_step_count(tmp_path, capsys):
     config = CONFIGS[0]
     run = tmp_path / "run"
