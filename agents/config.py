@@ -109,22 +109,26 @@ def bundled_configs():
         return Path(__file__).resolve().parent.parent / "configs"
 
 
-def bundled_names() -> list[str]:
-    """Names of the bundled configs, e.g. ["demo", "ppo_hold_height", ...]."""
-    return sorted(entry.name.removesuffix(".yaml") for entry in bundled_configs().iterdir()
+def bundled_names(folder: str | None = None) -> list[str]:
+    """Names of the bundled configs, e.g. ["demo", "ppo_hold_height", ...] (of msenv-train);
+    folder="rllib": those of configs/rllib/ (msenv-rllib's)."""
+    root = bundled_configs() if folder is None else bundled_configs() / folder
+    return sorted(entry.name.removesuffix(".yaml") for entry in root.iterdir()
                   if entry.name.endswith(".yaml"))
 
 
-def config_file(name_or_path):
-    """The config file at the path `name_or_path`, or else the bundled config of that name."""
+def config_file(name_or_path, folder: str | None = None):
+    """The config file at the path `name_or_path`, or else the bundled config of that name
+    (in the bundled subfolder `folder`, e.g. "rllib", when given)."""
     path = Path(name_or_path)
     if path.exists():
         return path
     name = path.name.removesuffix(".yaml")
-    if path.parent == Path(".") and name in bundled_names():
-        return bundled_configs() / f"{name}.yaml"
+    root = bundled_configs() if folder is None else bundled_configs() / folder
+    if path.parent == Path(".") and name in bundled_names(folder):
+        return root / f"{name}.yaml"
     raise ConfigError(f"{name_or_path}: no such config file, nor a bundled config of that name "
-                      f"(bundled: {', '.join(bundled_names())})")
+                      f"(bundled: {', '.join(bundled_names(folder))})")
 
 
 @dataclass
@@ -200,6 +204,12 @@ def load_config(path, overrides: dict | None = None) -> TrainConfig:
     path: a file path, or a bundled config (`config_file(name)`).
     """
     path = Path(path) if isinstance(path, str) else path
+    return from_dict(read_config(path, overrides), str(path))
+
+
+def read_config(path, overrides: dict | None = None) -> dict:
+    """The mapping of the YAML config at `path` (a Path or Traversable), `overrides` (dotted
+    key -> value) applied; a file that cannot be read or is no mapping raises ConfigError."""
     try:
         data = read_yaml(path.read_text())
     except OSError as error:
@@ -217,7 +227,7 @@ def load_config(path, overrides: dict | None = None) -> TrainConfig:
                 raise ConfigError(f"{path}: cannot set '{dotted}': "
                                   f"'{'.'.join(parents[:depth + 1])}' is not a mapping")
         node[last] = value
-    return from_dict(data, str(path))
+    return data
 
 
 def from_dict(data: dict, source: str = "<config>") -> TrainConfig:
@@ -371,3 +381,112 @@ def policy_kwargs(config: TrainConfig) -> dict:
     if config.policy.log_std_init is not None:
         kwargs["log_std_init"] = config.policy.log_std_init
     return kwargs
+
+
+# ------------------------------------------------------------------------- RLlib configs
+RLLIB_ALGOS = ("PPO",)
+_RLLIB_RESERVED = ("env", "env_config", "num_env_runners", "num_envs_per_env_runner",
+                   "gym_env_vectorize_mode", "seed", "model_config")
+"""RLlib settings that msenv-rllib makes from the config's other sections"""
+
+
+@dataclass
+class RllibPolicyConfig:
+    net_arch: list = field(default_factory=lambda: [64, 64])
+    """hidden layer widths of the policy and value networks (RLlib's fcnet_hiddens)"""
+    activation: str = "tanh"
+    """activation of the hidden layers: tanh, relu, elu or leaky_relu"""
+
+
+@dataclass
+class RllibConfig:
+    env: EnvConfig
+    """the environment; num_envs is the batch of the native vector env of each env runner"""
+    algo: str
+    """the RLlib algorithm: PPO"""
+    total_timesteps: int
+    """env steps to train for, summed over all env runners (whole iterations: at least this)"""
+    num_env_runners: int = 2
+    """RLlib env runners (Ray actors), each stepping one native vector env; 0: the driver"""
+    seed: int = 0
+    """seed of the env runners' envs and the networks"""
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    """periodic and final deterministic evaluation (on the driver, as msenv-train's)"""
+    policy: RllibPolicyConfig = field(default_factory=RllibPolicyConfig)
+    """the networks of the policy"""
+    hyperparameters: dict = field(default_factory=dict)
+    """keyword arguments of RLlib's PPOConfig.training (lr, gamma, lambda_, minibatch_size, ...)"""
+
+    def to_dict(self) -> dict:
+        """The config as plain data (what config.yaml of a run holds)."""
+        return dataclasses.asdict(self)
+
+
+def load_rllib_config(path, overrides: dict | None = None) -> RllibConfig:
+    """Load and check the RLlib YAML config at `path` (`config_file(name, "rllib")`);
+    `overrides` maps dotted keys to values. Checking the hyperparameters imports Ray."""
+    path = Path(path) if isinstance(path, str) else path
+    source = str(path)
+    config = _build(RllibConfig, read_config(path, overrides), source, "")
+
+    def bad(key, message):
+        raise ConfigError(f"{source}: '{key}' {message}")
+
+    if config.algo not in RLLIB_ALGOS:
+        bad("algo", f"must be one of {', '.join(RLLIB_ALGOS)}, got {config.algo!r}")
+    if config.total_timesteps < 1:
+        bad("total_timesteps", f"must be an integer in [1, inf), got {config.total_timesteps}")
+    if config.env.num_envs < 1:
+        bad("env.num_envs", f"must be an integer in [1, inf), got {config.env.num_envs}")
+    if config.num_env_runners < 0:
+        bad("num_env_runners", f"must be an integer in [0, inf), got {config.num_env_runners}")
+    for key in ("episodes", "periodic_episodes"):
+        if getattr(config.eval, key) < 1:
+            bad(f"eval.{key}", f"must be an integer in [1, inf), got {getattr(config.eval, key)}")
+    if config.eval.freq < 0:
+        bad("eval.freq", f"must be an integer in [0, inf), got {config.eval.freq}")
+    if config.policy.activation not in ACTIVATIONS:
+        bad("policy.activation", f"must be one of {', '.join(ACTIVATIONS)}, got "
+            f"{config.policy.activation!r}")
+    if not config.policy.net_arch or not all(
+            isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in config.policy.net_arch):
+        bad("policy.net_arch", f"must be a list of positive integers, got {config.policy.net_arch!r}")
+    _check_rllib_hyperparameters(config, source)
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    if config.env.id not in gym.registry:
+        bad("env.id", f"is not a registered environment id: {config.env.id!r}")
+    _check_env_kwargs(config, source)
+    return config
+
+
+def _check_rllib_hyperparameters(config: RllibConfig, source: str) -> None:
+    """Each hyperparameter is a keyword of the algorithm config's `training` (its own or
+    AlgorithmConfig's), of the type of RLlib's default, and not negative."""
+    from ray.rllib.algorithms.algorithm_config import AlgorithmConfig
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    defaults = PPOConfig()
+    allowed = (set(inspect.signature(PPOConfig.training).parameters)
+               | set(inspect.signature(AlgorithmConfig.training).parameters)) - {"self", "kwargs"}
+    for name, value in config.hyperparameters.items():
+        key = f"hyperparameters.{name}"
+        if name in _RLLIB_RESERVED:
+            raise ConfigError(f"{source}: '{key}' is set by msenv-rllib; remove it")
+        if name not in allowed or not hasattr(defaults, name):
+            raise ConfigError(f"{source}: unknown key '{key}' for RLlib {config.algo}")
+        default = getattr(defaults, name)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, (int, float)):
+            ok = number
+        else:
+            ok = True
+        if not ok:
+            raise ConfigError(f"{source}: '{key}' must be of type {type(default).__name__}, "
+                              f"got {value!r} ({type(value).__name__})")
+        if number and not value >= 0:
+            raise ConfigError(f"{source}: '{key}' must be in [0, inf), got {value!r}")

@@ -2,6 +2,12 @@
 
     python -m agents.results                  # train 3 seeds per config, evaluate, write tables
     python -m agents.results --skip-train     # only re-evaluate existing run directories
+    python -m agents.results --ray            # the trainings as Ray Tune trials (one CPU each)
+
+With --ray every (config, seed) training is one trial of Ray Tune, on a local Ray instance, or
+on the cluster at RAY_ADDRESS when that is set; each trial's run directory comes back through
+Tune's storage (--storage: on a cluster a path that every node mounts, or a bucket) into
+--runs, and the tables are then scored there exactly as after a serial run.
 
 Every row is scored on the same 100 evaluation episodes (seeds 10000-10099, disjoint from
 training); a learned row pools its 3 training seeds (300 episodes). Writes results/results.md,
@@ -12,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -88,6 +95,65 @@ def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict,
     return row, run_dirs
 
 
+def train_on_ray(jobs, runs: Path, overrides: dict | None = None, gif: bool = True,
+                 storage: Path | str | None = None, num_cpus: int | None = None) -> list[Path]:
+    """Train each (config name, seed) of `jobs` as one Ray Tune trial of msenv-train (one CPU
+    each) and put its run directory at runs/<config name>-seed<seed>, as the serial run does.
+
+    overrides: dotted config keys set in every trial (a short run, say); storage: Tune's
+    storage_path (default runs/ray_results). Returns the run directories, in `jobs` order.
+    """
+    from ray import tune
+
+    from agents.rllib import init_ray
+
+    jobs = [(str(name), int(seed)) for name, seed in jobs]
+    runs = Path(runs).resolve()
+    storage = str(runs / "ray_results" if storage is None else storage)
+    if "://" not in storage:
+        storage = str(Path(storage).resolve())
+    init_ray(num_cpus)
+    tuner = tune.Tuner(
+        tune.with_resources(_trial, {"cpu": 1}),
+        param_space=dict(job=tune.grid_search([[name, seed] for name, seed in jobs]),
+                         overrides=dict(overrides or {}), gif=gif),
+        run_config=tune.RunConfig(name=f"results-{time.strftime('%Y%m%d-%H%M%S')}",
+                                  storage_path=storage, verbose=1))
+    results = tuner.fit()
+    errors = [result.error for result in results if result.error is not None]
+    if errors:
+        raise RuntimeError(f"{len(errors)} of {len(jobs)} Tune trials failed; the first: "
+                           f"{errors[0]}")
+    run_dirs = {}
+    for result in results:
+        name, seed = result.config["job"]
+        run_dir = runs / f"{name}-seed{seed}"
+        if run_dir.exists():  # a fresh run replaces the previous one, as in the serial run
+            shutil.rmtree(run_dir)
+        result.checkpoint.to_directory(str(run_dir))
+        run_dirs[name, seed] = run_dir
+    return [run_dirs[job] for job in jobs]
+
+
+def _trial(params: dict) -> None:
+    """One Tune trial: msenv-train of params["job"] = [config name, seed] in a scratch
+    directory, handed to Tune as the trial's checkpoint (Tune copies it to its storage)."""
+    import tempfile
+
+    from ray import tune
+
+    from agents.train import train as train_run
+
+    name, seed = params["job"]
+    config = load_config(bundled_configs() / f"{name}.yaml", {**params["overrides"], "seed": seed})
+    with tempfile.TemporaryDirectory() as scratch:
+        run_dir = Path(scratch) / "run"
+        result = train_run(config, run_dir, progress_bar=False, gif=params["gif"])
+        tune.report({"mean_return": result["mean_return"],
+                     "success_rate": result["success_rate"]},
+                    checkpoint=tune.Checkpoint.from_directory(str(run_dir)))
+
+
 def markdown(rows: list[dict]) -> str:
     lines = ["| policy | return (mean ± std) | success | train (min, mean per seed) |",
              "|---|---|---|---|"]
@@ -133,15 +199,27 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--task", choices=list(TASKS), action="append",
                         help="only this task (repeatable)")
+    parser.add_argument("--ray", action="store_true",
+                        help="train as Ray Tune trials (local Ray, or the cluster at RAY_ADDRESS)")
+    parser.add_argument("--storage", help="with --ray: Tune's storage path (default "
+                                          "RUNS/ray_results; on a cluster, shared by all nodes)")
+    parser.add_argument("--num-cpus", type=int,
+                        help="with --ray: CPUs of the local Ray instance (default every core)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    train = not args.skip_train
+    if args.ray and train:
+        jobs = [(name, seed) for env_id in args.task or TASKS for name in TASKS[env_id]
+                for seed in args.seeds]
+        train_on_ray(jobs, args.runs, storage=args.storage, num_cpus=args.num_cpus)
+        train = False  # trained: the tables are scored from the run directories
     tables, run_dirs, text = {}, {}, []
     for env_id in args.task or TASKS:
         start = time.perf_counter()
         rows = heuristic_rows(env_id)
         run_dirs[env_id] = {}
         for config_name in TASKS[env_id]:
-            row, dirs = learned_row(config_name, args.seeds, args.runs, not args.skip_train)
+            row, dirs = learned_row(config_name, args.seeds, args.runs, train)
             rows.append(row)
             run_dirs[env_id][config_name] = dirs
         tables[env_id] = rows

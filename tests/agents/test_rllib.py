@@ -1,0 +1,99 @@
+"""msenv-rllib (RLlib PPO configs and run directories) and the results' trainings on Ray Tune."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+ray = pytest.importorskip("ray")
+pytest.importorskip("ray.rllib")
+pytest.importorskip("stable_baselines3")
+
+from agents.config import ConfigError, bundled_names, config_file, load_rllib_config  # noqa: E402
+
+RLLIB_CONFIGS = sorted(Path(__file__).resolve().parents[2].joinpath("configs", "rllib")
+                       .glob("*.yaml"))
+SHORT = {"total_timesteps": 1000, "num_env_runners": 1, "env.num_envs": 4,
+         "hyperparameters.train_batch_size_per_learner": 500, "hyperparameters.minibatch_size": 250,
+         "hyperparameters.num_epochs": 1, "eval.episodes": 3, "eval.periodic_episodes": 2,
+         "eval.freq": 500}
+"""two iterations of 500 steps on one runner of 4 envs, an evaluation after each"""
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def test_there_are_rllib_configs_for_both_tasks():
+    assert bundled_names("rllib") == ["ppo_hold_height", "ppo_soft_landing"]
+    assert config_file("ppo_hold_height", "rllib").name == "ppo_hold_height.yaml"
+
+
+@pytest.mark.parametrize("path", RLLIB_CONFIGS, ids=lambda p: p.stem)
+def test_bundled_rllib_configs_load(path):
+    config = load_rllib_config(path)
+    assert config.algo == "PPO" and config.num_env_runners >= 1
+    assert config.env.id.startswith("msenv/")
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("hyperparameters.no_such_setting", 1, "unknown key 'hyperparameters.no_such_setting'"),
+    ("hyperparameters.num_env_runners", 4, "is set by msenv-rllib"),
+    ("hyperparameters.lr", "fast", "'hyperparameters.lr' must be of type float"),
+    ("hyperparameters.gamma", -0.5, r"must be in \[0, inf\)"),
+    ("num_env_runners", -1, r"'num_env_runners' must be an integer in \[0, inf\)"),
+    ("algo", "DQN", "'algo' must be one of PPO"),
+    ("env.kwargs.no_such_kwarg", 1, "'env.kwargs.no_such_kwarg' is rejected"),
+    ("normalize", {"observation": True}, "unknown key 'normalize'"),
+])
+def test_a_bad_rllib_config_names_the_key(key, value, message):
+    with pytest.raises(ConfigError, match=message):
+        load_rllib_config(RLLIB_CONFIGS[0], {key: value})
+
+
+def test_msenv_rllib_writes_checkpoint_eval_and_curve(local_ray, tmp_path, capsys):
+    from agents.rllib import evaluate, load_policy, main
+
+    run_dir = tmp_path / "run"
+    main(["ppo_hold_height", "--out", str(run_dir), "--seed", "3"]
+         + [f"--set={key}={value}" for key, value in SHORT.items()])
+    assert "wrote" in capsys.readouterr().out
+    for name in ("config.yaml", "eval.json", "curve.png", "progress.json", "evaluations.json",
+                 "checkpoint/rllib_checkpoint.json"):
+        assert (run_dir / name).stat().st_size > 0, name
+    result = json.loads((run_dir / "eval.json").read_text())
+    assert result["timesteps"] >= 1000 and result["episodes"] == 3 and result["train_seed"] == 3
+    assert len(json.loads((run_dir / "evaluations.json").read_text())) == 2
+    # eval.json is the checkpoint's policy: scoring it again gives the same numbers.
+    config = load_rllib_config(run_dir / "config.yaml")
+    again = evaluate(load_policy(run_dir), config)
+    assert again["mean_return"] == result["mean_return"]
+    assert again["success_rate"] == result["success_rate"]
+
+
+def test_msenv_rllib_refuses_a_previous_runs_directory_in_one_line(tmp_path, capsys):
+    from agents.rllib import main
+
+    (tmp_path / "config.yaml").write_text("algo: PPO\n")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["ppo_hold_height", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert "holds a previous run" in capsys.readouterr().err
+
+
+def test_tune_runs_two_msenv_train_trials_and_writes_both_run_directories(local_ray, tmp_path):
+    from agents.results import train_on_ray
+
+    short = {"total_timesteps": 256, "env.num_envs": 4, "hyperparameters.n_steps": 64,
+             "hyperparameters.batch_size": 64, "eval.episodes": 2, "eval.freq": 0}
+    runs = tmp_path / "runs"
+    dirs = train_on_ray([("ppo_hold_height", 0), ("ppo_hold_height", 1)], runs, short, gif=False)
+    assert dirs == [runs.resolve() / "ppo_hold_height-seed0", runs.resolve() / "ppo_hold_height-seed1"]
+    for seed, run_dir in enumerate(dirs):
+        for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.json", "curve.png"):
+            assert (run_dir / name).stat().st_size > 0, name
+        result = json.loads((run_dir / "eval.json").read_text())
+        assert result["train_seed"] == seed and result["timesteps"] == 256

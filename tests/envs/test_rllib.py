@@ -1,0 +1,109 @@
+"""The RLlib adapter: PPO on env runners that each hold a native vector env, on local Ray."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+ray = pytest.importorskip("ray")
+pytest.importorskip("ray.rllib")
+pytest.importorskip("torch")
+
+import msenv.rllib  # noqa: E402
+from msenv.envs import MassSpringVectorEnv  # noqa: E402
+
+ENV_ID = "msenv/HoldHeight-v0"
+RUNNERS, ENVS = 2, 8
+BATCH = 2000
+"""steps per iteration over both runners: 125 per env, so two iterations end every episode"""
+
+
+@pytest.fixture(scope="module")
+def ppo():
+    """RLlib PPO on local Ray (2 CPUs): 2 remote env runners of 8 native envs each."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    config = msenv.rllib.configure(PPOConfig(), ENV_ID, num_env_runners=RUNNERS,
+                                   num_envs_per_env_runner=ENVS)
+    config = config.training(train_batch_size_per_learner=BATCH, minibatch_size=500,
+                             num_epochs=2).debugging(seed=0)
+    algo = config.build_algo()
+    yield algo
+    algo.stop()
+    ray.shutdown()
+
+
+def _runner_envs(runner):
+    env = runner.env.unwrapped
+    return runner.worker_index, type(env).__name__, env.num_envs
+
+
+def test_every_env_runner_holds_one_native_vector_env(ppo):
+    found = ppo.env_runner_group.foreach_env_runner(_runner_envs, local_env_runner=False)
+    assert sorted(found) == [(1, "MassSpringVectorEnv", ENVS), (2, "MassSpringVectorEnv", ENVS)]
+
+
+def test_ppo_trains_two_iterations_and_reports_episodes_returns_and_success(ppo):
+    results = [ppo.train() for _ in range(2)]
+    runners = results[-1]["env_runners"]
+    assert runners["num_env_steps_sampled_lifetime"] >= 2 * BATCH
+    # 250-step episodes: each of the 16 envs ends its first one in the second iteration.
+    assert runners["num_episodes_lifetime"] >= RUNNERS * ENVS
+    assert -250.0 < runners["episode_return_mean"] < 0.0  # every step of HoldHeight costs
+    assert runners["episode_len_max"] <= 250
+    assert 0.0 <= runners["is_success"] <= 1.0
+    assert "learners" in results[-1]
+
+
+def _rollout(seeds, steps: int, vector_env):
+    """Observations (T + 1, B, D), rewards, terminations and successes (T, B) of `steps`
+    steps of fixed pseudo-random actions from reset(seed=seeds)."""
+    actions = np.random.default_rng(7).uniform(-1, 1, (steps, len(seeds), 3))
+    obs, _ = vector_env.reset(seed=list(seeds))
+    observations, rewards, ends = [obs], [], []
+    for action in actions.astype(np.float32):
+        obs, reward, terminated, truncated, infos = vector_env.step(action)
+        observations.append(obs)
+        rewards.append(reward)
+        ends.append(terminated | truncated)
+    return np.array(observations), np.array(rewards), np.array(ends)
+
+
+def _runner_rollout(runner):
+    return _rollout(range(100, 100 + ENVS), 40, runner.env.unwrapped)
+
+
+def test_env_runner_trajectories_equal_make_vec_outside_ray(ppo):
+    # Runs after training in this module: it leaves the runners' envs mid-episode.
+    inside = ppo.env_runner_group.foreach_env_runner(_runner_rollout, local_env_runner=False)
+    outside_env = gym.make_vec(ENV_ID, num_envs=ENVS, vectorization_mode="vector_entry_point")
+    assert isinstance(outside_env.unwrapped, MassSpringVectorEnv)
+    outside = _rollout(range(100, 100 + ENVS), 40, outside_env)
+    assert len(inside) == RUNNERS
+    for runner in inside:
+        for got, expected in zip(runner, outside):
+            np.testing.assert_array_equal(got, expected)
+
+
+def test_configure_rejects_bad_counts_and_unknown_ids():
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    with pytest.raises(ValueError, match=r"num_envs_per_env_runner must be an integer in \[1"):
+        msenv.rllib.configure(PPOConfig(), ENV_ID, num_envs_per_env_runner=0)
+    with pytest.raises(ValueError, match=r"num_env_runners must be an integer in \[0, inf\)"):
+        msenv.rllib.configure(PPOConfig(), ENV_ID, num_env_runners=-1)
+    with pytest.raises(ValueError, match="ids must be registered msenv ids"):
+        msenv.rllib.register(["msenv/NoSuchTask-v0"])
+
+
+def test_registered_creator_gives_a_native_vector_env_or_a_single_env():
+    from ray.tune.registry import ENV_CREATOR, _global_registry
+
+    assert ENV_ID in msenv.rllib.register()
+    creator = _global_registry.get(ENV_CREATOR, ENV_ID)
+    batched = creator({"num_envs": 4, "body": "two_cubes"})
+    assert isinstance(batched.unwrapped, MassSpringVectorEnv) and batched.num_envs == 4
+    assert batched.unwrapped.body.num_particles == 12
+    single = creator({"body": "two_cubes"})
+    assert single.spec.max_episode_steps == 250 and single.observation_space.shape == (
+        batched.single_observation_space.shape)
