@@ -27,6 +27,7 @@ import numpy as np
 from agents.config import bundled_configs, load_config
 from agents.heuristics import (LandingSchedule, best_constant_stiffness, episode_returns,
                                hold_height_pd, random_policy)
+from agents.train import _parse_override
 
 TASKS = {
     "msenv/HoldHeight-v0": ("ppo_hold_height", "sac_hold_height"),
@@ -66,8 +67,11 @@ def heuristic_rows(env_id: str) -> list[dict]:
     return rows
 
 
-def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict, list[Path]]:
-    """Train (unless train=False) and evaluate one config over `seeds`; pooled row."""
+def learned_row(config_name: str, seeds, runs: Path, train: bool,
+                overrides: dict | None = None) -> tuple[dict, list[Path]]:
+    """Train (unless train=False) and evaluate one config over `seeds`; pooled row.
+
+    overrides: dotted config keys set in every training (`--set`)."""
     from agents.evaluate import load_run
     from agents.train import evaluate
     from agents.train import train as train_run
@@ -76,7 +80,7 @@ def learned_row(config_name: str, seeds, runs: Path, train: bool) -> tuple[dict,
     run_dirs, returns, success, walls = [], [], [], []
     for seed in seeds:
         run_dir = runs / f"{config_name}-seed{seed}"
-        config = load_config(config_path, {"seed": seed})
+        config = load_config(config_path, {**(overrides or {}), "seed": seed})
         if train:  # a fresh run: its previous directory, if any, is replaced
             train_run(config, run_dir, progress_bar=False, overwrite=True)
         config, model, normalizer = load_run(run_dir)
@@ -199,6 +203,9 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--task", choices=list(TASKS), action="append",
                         help="only this task (repeatable)")
+    parser.add_argument("--set", type=_parse_override, action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="override a config key of every training, e.g. total_timesteps=50000")
     parser.add_argument("--ray", action="store_true",
                         help="train as Ray Tune trials (local Ray, or the cluster at RAY_ADDRESS)")
     parser.add_argument("--storage", help="with --ray: Tune's storage path (default "
@@ -211,7 +218,8 @@ def main(argv=None) -> None:
     if args.ray and train:
         jobs = [(name, seed) for env_id in args.task or TASKS for name in TASKS[env_id]
                 for seed in args.seeds]
-        train_on_ray(jobs, args.runs, storage=args.storage, num_cpus=args.num_cpus)
+        train_on_ray(jobs, args.runs, dict(args.set), storage=args.storage,
+                     num_cpus=args.num_cpus)
         train = False  # trained: the tables are scored from the run directories
     tables, run_dirs, text = {}, {}, []
     for env_id in args.task or TASKS:
@@ -219,7 +227,7 @@ def main(argv=None) -> None:
         rows = heuristic_rows(env_id)
         run_dirs[env_id] = {}
         for config_name in TASKS[env_id]:
-            row, dirs = learned_row(config_name, args.seeds, args.runs, train)
+            row, dirs = learned_row(config_name, args.seeds, args.runs, train, dict(args.set))
             rows.append(row)
             run_dirs[env_id][config_name] = dirs
         tables[env_id] = rows

@@ -84,16 +84,22 @@ def test_msenv_rllib_refuses_a_previous_runs_directory_in_one_line(tmp_path, cap
     assert "holds a previous run" in capsys.readouterr().err
 
 
-def test_tune_runs_two_msenv_train_trials_and_writes_both_run_directories(local_ray, tmp_path):
-    from agents.results import train_on_ray
+def test_results_on_tune_train_two_trials_and_give_the_serial_runs_tables(local_ray, tmp_path):
+    from agents import results
 
-    short = {"total_timesteps": 256, "env.num_envs": 4, "hyperparameters.n_steps": 64,
-             "hyperparameters.batch_size": 64, "eval.episodes": 2, "eval.freq": 0}
-    runs = tmp_path / "runs"
-    dirs = train_on_ray([("ppo_hold_height", 0), ("ppo_hold_height", 1)], runs, short, gif=False)
-    assert dirs == [runs.resolve() / "ppo_hold_height-seed0", runs.resolve() / "ppo_hold_height-seed1"]
-    for seed, run_dir in enumerate(dirs):
-        for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.json", "curve.png"):
-            assert (run_dir / name).stat().st_size > 0, name
-        result = json.loads((run_dir / "eval.json").read_text())
-        assert result["train_seed"] == seed and result["timesteps"] == 256
+    runs, short = tmp_path / "runs", ["total_timesteps=256", "env.num_envs=4", "eval.freq=0",
+                                      "eval.episodes=2", "hyperparameters.batch_size=64"]
+    common = ["--task", "msenv/HoldHeight-v0", "--seeds", "0", "--runs", str(runs)]
+    common += [f"--set={item}" for item in short]
+    results.main(["--ray", "--out", str(tmp_path / "ray")] + common)
+    # Two trials (PPO and SAC, seed 0), each run directory collected into --runs:
+    for name in ("ppo_hold_height-seed0", "sac_hold_height-seed0"):
+        for file in ("config.yaml", "model.zip", "vecnormalize.pkl", "eval.json", "curve.png",
+                     "policy.gif"):
+            assert (runs / name / file).stat().st_size > 0, (name, file)
+        assert json.loads((runs / name / "eval.json").read_text())["timesteps"] >= 256
+    # The serial run's scoring of the same directories writes the same tables.
+    results.main(["--skip-train", "--out", str(tmp_path / "serial")] + common)
+    table = (tmp_path / "ray" / "results.md").read_text()
+    assert "| PPO (1 seeds, 256 steps) |" in table and "| SAC (1 seeds, 256 steps) |" in table
+    assert table == (tmp_path / "serial" / "results.md").read_text()
