@@ -11,11 +11,14 @@ import time
 from pathlib import Path
 
 SECTIONS = ("physics", "envs", "render", "train")
+"""the sections of `msenv-bench all`"""
+EXTRA_SECTIONS = ("rllib",)
+"""sections run only by name: rllib starts a local Ray instance (and needs msenv[rllib])"""
 FIGURE = Path("docs/scaling.png")
 """where the physics section's scaling picture goes by default (relative to the working folder)"""
 
 # Packages whose versions go into the machine info when they can be imported.
-_OPTIONAL = ("mujoco", "torch", "gymnasium", "stable_baselines3", "matplotlib")
+_OPTIONAL = ("mujoco", "torch", "gymnasium", "stable_baselines3", "matplotlib", "ray")
 
 
 def machine() -> dict:
@@ -78,7 +81,8 @@ def markdown(rows: list[dict]) -> str:
 def main(argv=None) -> None:
     """msenv-bench [section] [--quick] [--out DIR] [--figure [PATH] | --no-figure]."""
     parser = argparse.ArgumentParser(prog="msenv-bench", description=__doc__)
-    parser.add_argument("section", nargs="?", default="all", choices=SECTIONS + ("all",))
+    parser.add_argument("section", nargs="?", default="all",
+                        choices=SECTIONS + EXTRA_SECTIONS + ("all",))
     parser.add_argument("--quick", action="store_true",
                         help="fewer, shorter repeats and smaller batches (all in < 1 min)")
     parser.add_argument("--out", type=Path, default=Path("bench-results"),
@@ -112,6 +116,7 @@ def main(argv=None) -> None:
     print(f"\nseconds per section: {seconds}")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"bench-{args.section}{'-quick' if args.quick else ''}.json"
+    drawn = figure is not None and "physics" in sections  # only the physics section draws it
     path.write_text(json.dumps(dict(machine=info, quick=args.quick, seconds=seconds, rows=rows,
-                                    figure=None if figure is None else str(figure)), indent=2))
-    print(f"\nwrote {path}" + ("" if figure is None else f" and {figure}"))
+                                    figure=str(figure) if drawn else None), indent=2))
+    print(f"\nwrote {path}" + (f" and {figure}" if drawn else ""))
