@@ -169,8 +169,8 @@ def train(config: RllibConfig, run_dir, overwrite: bool = False,
 
 
 def plot_curve(run_dir) -> Path:
-    """curve.png: each iteration's mean training-episode return, and the periodic
-    deterministic evaluations, against env steps."""
+    """curve.png: the mean training-episode return after each iteration (RLlib's, over the
+    last 100 episodes), and the periodic deterministic evaluations, against env steps."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -182,7 +182,7 @@ def plot_curve(run_dir) -> Path:
     figure, axes = plt.subplots(figsize=(6, 3.5))
     if rows:
         axes.plot([row["timesteps"] for row in rows], [row["episode_return_mean"] for row in rows],
-                  label="training episodes (mean per iteration)")
+                  ".-", markersize=3, label="training episodes (RLlib's mean of the last 100)")
     path = run_dir / "evaluations.json"
     history = json.loads(path.read_text()) if path.exists() else []
     if history:
