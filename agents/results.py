@@ -188,7 +188,8 @@ def plot_curves(run_dirs: dict, path: Path) -> None:
         axes.set_title(env_id)
         axes.set_xlabel("timesteps")
         axes.set_ylabel("evaluation return")
-        axes.legend()
+        if axes.get_legend_handles_labels()[0]:  # runs without periodic evaluations draw none
+            axes.legend()
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
@@ -215,6 +216,11 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     train = not args.skip_train
+    if args.ray:
+        try:
+            import ray.tune  # noqa: F401
+        except ImportError:
+            parser.error("--ray needs Ray Tune: pip install \"msenv[rllib]\"")
     if args.ray and train:
         jobs = [(name, seed) for env_id in args.task or TASKS for name in TASKS[env_id]
                 for seed in args.seeds]

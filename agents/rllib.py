@@ -221,6 +221,10 @@ def main(argv=None) -> None:
                         help="CPUs of the local Ray instance (default: every core; ignored "
                              "with RAY_ADDRESS)")
     args = parser.parse_args(argv)
+    try:
+        import ray.rllib  # noqa: F401
+    except ImportError:
+        parser.error("needs Ray's RLlib: pip install \"msenv[rllib]\"")
     overrides = dict(args.set)
     if args.timesteps is not None:
         overrides["total_timesteps"] = args.timesteps
