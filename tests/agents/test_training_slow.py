@@ -31,3 +31,20 @@ def test_ppo_beats_the_best_constant_stiffness_on_soft_landing(tmp_path):
                                   config.env.id)
     assert result["mean_return"] > constant.mean() + 0.5
     assert result["train_wall_s"] < 20 * 60
+
+
+def test_rllib_ppo_reaches_the_pd_controllers_success_rate_on_hold_height(tmp_path):
+    ray = pytest.importorskip("ray")
+    pytest.importorskip("ray.rllib")
+    from agents.config import config_file, load_rllib_config
+    from agents.rllib import train as train_rllib
+
+    config = load_rllib_config(config_file("ppo_hold_height", "rllib"))
+    try:
+        result = train_rllib(config, tmp_path / "run", num_cpus=2)
+    finally:
+        ray.shutdown()
+    seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
+    _, pd_success = episode_returns(hold_height_pd, seeds, config.env.id)
+    assert result["success_rate"] >= pd_success.mean()
+    assert result["train_wall_s"] < 30 * 60
