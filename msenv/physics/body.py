@@ -20,6 +20,8 @@ CELL_SIZE_RANGE = (1e-4, 1e4)
 MAX_RESOLUTION = 64
 """largest cube resolution: 64^3 cells, 274,625 particles"""
 MAX_ATTACHED = 4096
+MAX_SEGMENTS = 100_000
+"""most segments of a rope"""
 """most cubes of Body.attached_cubes"""
 MASS_SCALE_RANGE = (1e-3, 1e3)
 """allowed relative particle mass"""
@@ -389,6 +391,28 @@ class Body:
         """The seed's four attached cubes: a 2 x 1 x 2 slab of cubes of edge `size` m."""
         size = check_range("size", size, *CELL_SIZE_RANGE, True, True)
         return cls.from_voxels(np.ones((2, 1, 2), dtype=bool), size, origin)
+
+    @classmethod
+    def rope(cls, length: float = 1.0, segments: int = 50, origin=(0.0, 1.0, 0.0),
+             direction=(1.0, 0.0, 0.0)) -> "Body":
+        """A rope (or a hair) of `length` m: segments + 1 particles in a straight line from
+        `origin` along `direction`, joined by REGULAR springs, its stretch: k_regular = E A /
+        (length / segments) for a rope of Young's modulus E and cross-section A. No cells and
+        no faces; it resists stretch only (a chain), not bending nor twist. Pin an end with
+        `with_pinned([0])`."""
+        length = check_range("length", length, *CELL_SIZE_RANGE, True, True)
+        segments = check_integer("segments", segments, high=MAX_SEGMENTS)
+        origin = _point("origin", origin)
+        axis = _point("direction", direction)
+        norm = np.linalg.norm(axis)
+        if not norm > 0.0:
+            raise ValueError("direction must be a non-zero vector, got (0, 0, 0)")
+        if length / segments < CELL_SIZE_RANGE[0]:
+            raise ValueError(f"length / segments must be at least {CELL_SIZE_RANGE[0]:g} m, got "
+                             f"{length / segments:g}")
+        positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * (axis / norm)
+        springs = np.column_stack([np.arange(segments), np.arange(1, segments + 1)])
+        return cls(positions, springs, np.full(segments, SpringType.REGULAR))
 
 
 def _overlap(body: Body, other: Body) -> bool:
