@@ -26,6 +26,9 @@ def env_parameters(task_class) -> list[inspect.Parameter]:
             if p.name != "self"]
     env = [p for p in inspect.signature(MassSpringVectorEnv.__init__).parameters.values()
            if p.name not in ("self", "task", "num_envs", "max_episode_steps")]
+    # The task's own defaults of env arguments (its robot, its physics) replace the env's.
+    env = [p.replace(default=task_class.env_defaults[p.name]) if p.name in task_class.env_defaults
+           else p for p in env]
     return [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in task + env]
 
 
@@ -41,7 +44,7 @@ def _factories(task_class):
             raise TypeError(f"{task_class.__name__} env got an unexpected keyword argument "
                             f"{unknown[0]!r} (see help(msenv.envs.make_*) for the allowed ones)")
         task_kwargs = {key: kwargs.pop(key) for key in list(kwargs) if key in task_names}
-        return task_class(**task_kwargs), kwargs
+        return task_class(**task_kwargs), {**task_class.env_defaults, **kwargs}
 
     def make(**kwargs) -> MassSpringEnv:
         task, env_kwargs = split(kwargs)

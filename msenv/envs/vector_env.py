@@ -13,14 +13,16 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numba import njit
 
+from msenv.actuators import (ACTUATORS, FORCE_MODES, ForceActuator, MuscleActuator,
+                             StiffnessActuator)
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.physics.body import CELL_SIZE_RANGE, voxel_mask
 from msenv.physics.params import RANGES, check_integer, check_range
 from msenv.physics.simulator import MAX_BODIES, MAX_SUBSTEPS, compiled_call, real_array
 from msenv.tasks.base import Task, check_choice, check_interval
+from msenv.tasks.robots import ROBOTS
 
-ACTION_MODES = ("stiffness", "force")
-FORCE_MODES = ("particle", "body")
+ACTION_MODES = tuple(ACTUATORS)
 BODY_PRESETS = {
     "cube": None,  # Body.cube(size, resolution)
     "four_cubes": None,  # the seed's 2 x 1 x 2 slab
@@ -30,7 +32,7 @@ BODY_PRESETS = {
     "slab_of_nine": (9, "slab"),
 }
 """body= names: the seed's two, and attached cubes (count, layout) of edge `size`"""
-BODIES = tuple(BODY_PRESETS)
+BODIES = tuple(BODY_PRESETS) + tuple(ROBOTS)
 OBSERVATION_LIMIT = 1.0e3
 """bound of every particle-state entry (m, m/s); the physics keeps them inside (see below)"""
 UNSTABLE_PENALTY = 10.0
@@ -44,17 +46,19 @@ ARENA_LIMIT = 1e6
 
 
 def observation_layout(num_particles: int, extra_names=()) -> dict[str, slice]:
-    """Name -> slice of each entry of a msenv observation, for a body of `num_particles`
-    particles and a task with observation extras `extra_names` (in that order).
+    """Name -> slice of each entry of a msenv observation, for a body (or scene) of
+    `num_particles` particles and a task with observation extras `extra_names` (in that
+    order): each a name of one entry or a (name, size) pair (`Task.extra_layout`).
 
     "centroid" (3, m), "centroid_velocity" (3, m/s), "positions" (3N, m, particle by
     particle, relative to the centroid), "velocities" (3N, m/s, relative to the centroid
     velocity), "stiffness" (3, the spring constants mapped like the stiffness action), then
-    one entry per extra name.
+    the extras.
     """
     n3 = 3 * num_particles
+    extras = [(item, 1) if isinstance(item, str) else tuple(item) for item in extra_names]
     sizes = [("centroid", 3), ("centroid_velocity", 3), ("positions", n3), ("velocities", n3),
-             ("stiffness", 3)] + [(name, 1) for name in extra_names]
+             ("stiffness", 3)] + extras
     layout, start = {}, 0
     for name, size in sizes:
         layout[name] = slice(start, start + size)
@@ -76,9 +80,10 @@ def _observation_tail(stiffness, extras, low, high, out, column):
             out[b, column + 3 + e] = min(max(extras[b, e], low[3 + e]), high[3 + e])
 
 
-def make_body(body, resolution: int, size: float) -> Body:
-    """The body named by a preset (BODY_PRESETS) or given as an (X, Y, Z) voxel mask of cells
-    of edge `size`, its min corner at the origin."""
+def make_body(body, resolution: int, size: float, actuated=None) -> Body:
+    """The body named by a preset (BODY_PRESETS, or a robot of ROBOTS) or given as an
+    (X, Y, Z) voxel mask of cells of edge `size`, its min corner at the origin; `actuated`, an
+    (X, Y, Z) bool mask of the voxel mask's muscle cells (None: none)."""
     if not isinstance(body, str):
         try:
             mask = voxel_mask("body", body)
@@ -87,9 +92,26 @@ def make_body(body, resolution: int, size: float) -> Body:
                              f"(X, Y, Z) voxel mask of bools: {error}") from None
         if check_integer("resolution", resolution) != 1:
             raise ValueError(f"resolution must be 1 for a voxel-mask body, got {resolution!r}")
+        if actuated is not None:
+            actuated = np.asarray(actuated)
+            if (actuated.shape != mask.shape or actuated.dtype.kind not in "biuf"
+                    or not np.isin(actuated, (0, 1)).all()):
+                raise ValueError(f"actuated must be an (X, Y, Z) bool mask of the body's shape "
+                                 f"{mask.shape}, got shape {actuated.shape} of {actuated.dtype}")
+            if (actuated.astype(bool) & ~mask).any():
+                raise ValueError("actuated must mark only filled cells of the body's voxel mask")
         return Body.from_voxels(mask, cell_size=check_range("size", size, *CELL_SIZE_RANGE,
-                                                             True, True))
+                                                             True, True), actuated=actuated)
     check_choice("body", body, BODIES)
+    if actuated is not None:
+        raise ValueError(f"actuated is for a voxel-mask body; body={body!r} is a preset "
+                         f"(its muscles, if any, are its own)")
+    if body in ROBOTS:
+        if check_integer("resolution", resolution) != 1:
+            raise ValueError(f"resolution must be 1 for body={body!r}, got {resolution!r}")
+        mask, muscles = ROBOTS[body]
+        return Body.from_voxels(mask, cell_size=check_range("size", size, *CELL_SIZE_RANGE,
+                                                             True, True), actuated=muscles)
     if body == "cube":
         return Body.cube(size=size, resolution=resolution)
     if check_integer("resolution", resolution) != 1:
@@ -102,8 +124,9 @@ def make_body(body, resolution: int, size: float) -> Body:
 
 ENV_ARGUMENTS = {
     "body": ('a preset: "cube", "four_cubes" (the seed\'s 2 x 1 x 2 slab), "two_cubes", '
-             '"row_of_four", "tower_of_three", "slab_of_nine" (attached cubes); or an '
-             '(X, Y, Z) bool voxel mask'),
+             '"row_of_four", "tower_of_three", "slab_of_nine" (attached cubes), a robot '
+             '("walker", "jumper": every cell a muscle); or an (X, Y, Z) bool voxel mask'),
+    "actuated": "(X, Y, Z) bool mask of a voxel-mask body's muscle cells; None: none",
     "resolution": "cells per cube edge, in [1, 64] (1 for every other body)",
     "size": "edge of the cube (of each cube, or voxel cell, for the other bodies) in m",
     "mass": "mass of every particle in kg, in [1e-6, 1e6]",
@@ -116,7 +139,9 @@ ENV_ARGUMENTS = {
     "dt": "physics substep in s, in [1e-7, 1]",
     "substeps": "substeps per env step, in [1, 1e6]",
     "integrator": '"euler", "semi-implicit", "rk4" or "implicit"',
-    "action_mode": '"stiffness" or "force"; None: the task\'s default',
+    "muscle_strength": "reach of a muscle: its springs rest at L0 (1 + strength a), in [0, 0.9]",
+    "action_mode": '"stiffness", "force" or "muscle" (those the task allows); None: the '
+                   'task\'s default',
     "force_mode": '"particle" (3N actions) or "body" (3); None: the task\'s default',
     "max_force": "force per particle and axis of an action of 1, in N; None: 2 m g",
     "stiffness_range": "(low, high) N/m that the stiffness action spans; None: the task's",
@@ -151,12 +176,13 @@ class MassSpringVectorEnv(VectorEnv):
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube",
+    def __init__(self, task: Task, num_envs: int = 1, *, body: str = "cube", actuated=None,
                  resolution: int = 1, size: float = 1.0, mass: float = 1.0,
                  k_regular: float = 2000.0, k_face: float = 2000.0, k_diagonal: float = 2000.0,
                  damping: float = 5.0, stiffness_damping: float = 0.0, drag: float = 0.1,
                  dt: float = 2e-3, substeps: int = 10,
-                 integrator: str = "semi-implicit", action_mode: str | None = None,
+                 integrator: str = "semi-implicit", muscle_strength: float = 0.3,
+                 action_mode: str | None = None,
                  force_mode: str | None = None, max_force: float | None = None,
                  stiffness_range=None, mass_range=None, stiffness_scale_range=None,
                  max_episode_steps: int | None = None, arena_size: float = 20.0,
@@ -165,7 +191,8 @@ class MassSpringVectorEnv(VectorEnv):
         num_envs = check_integer("num_envs", num_envs, high=MAX_BODIES)
         substeps = check_integer("substeps", substeps, high=MAX_SUBSTEPS)
         action_mode = task.default_action_mode if action_mode is None else action_mode
-        check_choice("action_mode", action_mode, ACTION_MODES)
+        check_choice("action_mode", action_mode, task.action_modes,
+                     f"(the modes {type(task).__name__} allows)")
         force_mode = task.default_force_mode if force_mode is None else force_mode
         check_choice("force_mode", force_mode, FORCE_MODES)
         if max_episode_steps is not None:
@@ -178,7 +205,6 @@ class MassSpringVectorEnv(VectorEnv):
         k_high = RANGES["k_regular"][1]
         stiffness_range = task.default_stiffness_range if stiffness_range is None else stiffness_range
         self.stiffness_range = check_interval("stiffness_range", stiffness_range, 1e-3, k_high)
-        self._log_stiffness_range = tuple(np.log(self.stiffness_range))
         if self.stiffness_range[0] == self.stiffness_range[1]:
             raise ValueError(f"stiffness_range must have low < high, got {stiffness_range!r}")
         mass_low, mass_high = RANGES["mass"][:2]
@@ -192,8 +218,10 @@ class MassSpringVectorEnv(VectorEnv):
         params = PhysicsParams(mass=mass, k_regular=k_regular, k_face=k_face,
                                k_diagonal=k_diagonal, damping=damping,
                                stiffness_damping=stiffness_damping, drag=drag, dt=dt,
-                               integrator=integrator)
-        self.body = make_body(body, resolution, size)
+                               integrator=integrator, muscle_strength=muscle_strength)
+        # The task may add bodies of its own (a box to carry): the simulator steps its scene.
+        self.robot = make_body(body, resolution, size, actuated)
+        self.body = task.scene(self.robot)
         self.num_envs = num_envs
         self.substeps = substeps
         self.control_dt = self.substeps * params.dt
@@ -216,22 +244,32 @@ class MassSpringVectorEnv(VectorEnv):
         self.max_force = (2.0 * params.mass * params.gravity if max_force is None
                           else check_range("max_force", max_force, 0.0, MAX_FORCE_LIMIT, False,
                                            True))
+        # Spring constants are observed mapped like the stiffness action, in every mode.
+        self._stiffness_map = StiffnessActuator(self.stiffness_range)
+        if action_mode == "stiffness":
+            self.actuator = self._stiffness_map
+        elif action_mode == "force":
+            self.actuator = ForceActuator(self.max_force, force_mode)
+        elif action_mode == "muscle":
+            self.actuator = MuscleActuator()
+        else:  # a mode a task allows but the env cannot build
+            raise ValueError(f"action_mode must be one of {', '.join(map(repr, ACTION_MODES))}, "
+                             f"got {action_mode!r}")
+        """the `msenv.actuators.Actuator` that applies every action"""
+        self.actuator.check(self.body)
         self.task = task
         task.bind(self.body, self.num_envs, self.control_dt, action_mode)
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_dt)}
 
         n = self.body.num_particles
-        if action_mode == "stiffness":
-            action_size = 3
-        else:
-            action_size = 3 if force_mode == "body" else 3 * n
+        action_size = self.actuator.action_size(self.body)
         self.single_action_space = spaces.Box(-1.0, 1.0, (action_size,), dtype=np.float32)
         extra_low, extra_high = task.extra_bounds()
         core = 6 + 6 * n + 3  # particle state and spring constants
         low = np.concatenate([np.full(core, -OBSERVATION_LIMIT), extra_low]).astype(np.float32)
         high = np.concatenate([np.full(core, OBSERVATION_LIMIT), extra_high]).astype(np.float32)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.observation_layout = observation_layout(n, task.extra_names)
+        self.observation_layout = observation_layout(n, task.extra_layout())
         """name -> slice of every observation entry (see `observation_layout`)"""
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -243,7 +281,6 @@ class MassSpringVectorEnv(VectorEnv):
         self._stiffness_observed = None
 
         self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
-        self._forces = np.zeros((self.num_envs, 1, 3))
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._success = np.zeros(self.num_envs, dtype=bool)
@@ -299,9 +336,9 @@ class MassSpringVectorEnv(VectorEnv):
             raise ValueError("actions must be finite (no NaN or inf)")
         actions = np.minimum(np.maximum(actions, -1.0), 1.0)  # np.clip, without its overhead
         resetting = self._autoreset.copy()
-        self._apply(actions)
+        forces = self.actuator.apply(self.sim, actions)
         self.task.before_step(self.sim)
-        self.sim.step(self.substeps, forces=None if self.action_mode == "stiffness" else self._forces)
+        self.sim.step(self.substeps, forces=forces)
         self._elapsed += 1
 
         terms, terminated, success = self.task.outcome(self.sim, actions)
@@ -345,26 +382,13 @@ class MassSpringVectorEnv(VectorEnv):
         obs = self._observation()
         return obs, rewards, terminated, truncated, infos
 
-    def _apply(self, actions: np.ndarray) -> None:
-        """Turn normalized actions into spring constants or external forces."""
-        if self.action_mode == "stiffness":
-            self.sim.set_stiffness(*self.stiffness_from_action(actions).T)
-        elif self.force_mode == "body":
-            self._forces = (self.max_force * actions)[:, None, :]  # (B, 1, 3): every particle
-        else:
-            self._forces = (self.max_force * actions).reshape(self.num_envs, -1, 3)
-
     def stiffness_from_action(self, actions: np.ndarray) -> np.ndarray:
         """(B, 3) spring constants in N/m: [-1, 1] mapped log-linearly onto stiffness_range."""
-        low, high = self._log_stiffness_range
-        return np.exp(low + (np.asarray(actions) + 1.0) * 0.5 * (high - low))
+        return self._stiffness_map.stiffness_from_action(actions)
 
     def action_from_stiffness(self, stiffness) -> np.ndarray:
         """The inverse of stiffness_from_action (not clipped)."""
-        low, high = self._log_stiffness_range
-        # A spring constant of 0 (allowed) maps far below -1, not to -inf.
-        logs = np.log(np.maximum(stiffness, np.finfo(np.float64).tiny))
-        return 2.0 * (logs - low) / (high - low) - 1.0
+        return self._stiffness_map.action_from_stiffness(stiffness)
 
     def _observation(self) -> np.ndarray:
         """The (B, D) float32 observations."""

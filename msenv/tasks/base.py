@@ -20,8 +20,13 @@ WEIGHT_LIMIT = 1e6
 class Task:
     """Base class of the tasks; one instance serves all B environments of a vector env."""
 
+    action_modes: tuple[str, ...] = ("stiffness", "force")
+    """the action modes (`msenv.actuators.ACTUATORS` names) this task allows"""
     default_action_mode = "force"
-    """"force" or "stiffness": the action mode when the env is made without one"""
+    """one of action_modes: the action mode when the env is made without one"""
+    env_defaults: dict = {}
+    """defaults of the env's own keyword arguments that this task changes (its robot as
+    `body`, its physics): the id's factories and their signatures use them"""
     default_force_mode = "particle"
     """"particle" or "body": the force mode when the env is made without one"""
     default_stiffness_range = (100.0, 20000.0)
@@ -36,6 +41,15 @@ class Task:
         self.control_dt = control_dt
         self.action_mode = action_mode
 
+    def scene(self, body: Body) -> Body:
+        """The body the simulator steps, given the env's `body`: that body alone here; a task
+        with objects of its own returns `Body.combine(body, ...)` with the body first."""
+        return body
+
+    def extra_layout(self) -> list[tuple[str, int]]:
+        """(name, size) of each observation extra, in order: one entry per extra name here."""
+        return [(name, 1) for name in self.extra_names]
+
     def initial_state(self, index: int, rng: np.random.Generator):
         """Start episode of env `index`: return its (N, 3) positions m and velocities m/s."""
         raise NotImplementedError
@@ -44,11 +58,11 @@ class Task:
         """Called before the physics substeps of an env step."""
 
     def extras(self, sim: Simulator) -> np.ndarray:
-        """(B, len(extra_names)) the task's observation entries."""
+        """(B, E) the task's observation entries, E the sum of the extra_layout sizes."""
         return np.zeros((self.num_envs, 0))
 
     def extra_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Low and high bounds of the extra entries, each (len(extra_names),)."""
+        """Low and high bounds of the extra entries, each (E,)."""
         return np.zeros(0), np.zeros(0)
 
     def render_guides(self, index: int) -> dict:
