@@ -108,3 +108,82 @@ def best_constant_stiffness(seeds, levels=5, **kwargs):
     means = returns.reshape(len(grid), len(seeds)).mean(axis=1)
     best = int(np.argmax(means))
     return grid[best], float(means[best])
+
+
+# ------------------------------------------------------------------ muscle-driven robots
+class PeriodicGait:
+    """Open-loop muscle actions (E, A): muscle i at amplitude * sin(2 pi f t + phase_i).
+
+    t is the time since the first call (the env's 20 ms control step a call), the same for
+    every env: it serves rollouts whose envs all start together (`agents.rollout`), and
+    `reset()` starts it again. frequency: (E,) or scalar Hz; phases: (E, A) or (A,) rad.
+    """
+
+    def __init__(self, frequency, phases, amplitude: float = 1.0, control_dt: float = 0.02):
+        self.frequency = np.asarray(frequency, dtype=float)
+        self.phases = np.asarray(phases, dtype=float)
+        self.amplitude = float(amplitude)
+        self.control_dt = float(control_dt)
+        self.steps = 0
+
+    def reset(self) -> None:
+        """Start again at t = 0."""
+        self.steps = 0
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        t = self.steps * self.control_dt
+        self.steps += 1
+        frequency = np.broadcast_to(self.frequency, (len(obs),))[:, None]
+        phases = np.broadcast_to(self.phases, (len(obs), self.phases.shape[-1]))
+        return self.amplitude * np.sin(2 * np.pi * frequency * t + phases)
+
+
+class JumpPulse:
+    """Open-loop muscle actions (E, A): all A `muscles` at -1 (contracted) for `crouch` s,
+    then at +1 (extended) for `extend` s, then at rest (0). Timed like `PeriodicGait`;
+    crouch, extend: (E,) or scalars."""
+
+    def __init__(self, crouch, extend, muscles: int = 4, control_dt: float = 0.02):
+        self.muscles = int(muscles)
+        self.crouch = np.asarray(crouch, dtype=float)
+        self.extend = np.asarray(extend, dtype=float)
+        self.control_dt = float(control_dt)
+        self.steps = 0
+
+    def reset(self) -> None:
+        """Start again at t = 0."""
+        self.steps = 0
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        t = (self.steps + 0.5) * self.control_dt  # the middle of the coming control step
+        self.steps += 1
+        crouch = np.broadcast_to(self.crouch, (len(obs),))
+        extend = np.broadcast_to(self.extend, (len(obs),))
+        level = np.where(t < crouch, -1.0, np.where(t < crouch + extend, 1.0, 0.0))
+        return np.repeat(level[:, None], self.muscles, axis=1)
+
+
+def muscles_at_rest(action_size: int):
+    """Every muscle at rest (0): the robot doing nothing."""
+    return lambda obs: np.zeros((len(obs), action_size))
+
+
+GAITS = {
+    "msenv/Walker-v0": dict(frequency=2.0004, phases=[0.8427, 3.7628, 2.4224, 4.6385, 5.9668]),
+    "msenv/Jumper-v0": dict(frequency=1.576, phases=[3.2129, 3.7637, 3.2457, 3.1504]),
+}
+"""the best periodic gait of each task with its default robot, from
+`python -m agents.gait_search ENV_ID` (seed 0; training seeds 0-7)"""
+JUMP_PULSE = dict(crouch=0.5, extend=0.76)
+"""s of the best contract-then-extend pulse on Jumper-v0, from
+`python -m agents.gait_search msenv/Jumper-v0` (training seeds 0-7)"""
+
+
+def periodic_gait(env_id: str) -> PeriodicGait:
+    """The searched open-loop gait of `env_id` (GAITS) for its default robot."""
+    return PeriodicGait(**GAITS[env_id])
+
+
+def jump_pulse() -> JumpPulse:
+    """The searched contract-then-extend pulse of Jumper-v0 (JUMP_PULSE)."""
+    return JumpPulse(**JUMP_PULSE)

@@ -20,3 +20,15 @@ register(
     vector_entry_point="msenv.envs:make_hold_height_vector",
     max_episode_steps=250,
 )
+register(
+    id="msenv/Walker-v0",
+    entry_point="msenv.envs:make_walker",
+    vector_entry_point="msenv.envs:make_walker_vector",
+    max_episode_steps=250,
+)
+register(
+    id="msenv/Jumper-v0",
+    entry_point="msenv.envs:make_jumper",
+    vector_entry_point="msenv.envs:make_jumper_vector",
+    max_episode_steps=150,  # 3 s: a crouch, a jump and its landing, or a few in a row
+)

@@ -12,11 +12,14 @@ import inspect
 from msenv.envs.env import MassSpringEnv
 from msenv.envs.vector_env import (ENV_ARGUMENTS, MassSpringVectorEnv, arguments_table,
                                    observation_layout)
-from msenv.tasks import HoldHeight, SoftLanding
+from msenv.tasks import HoldHeight, Jumper, SoftLanding, Walker
+
+TASKS = {"soft_landing": SoftLanding, "hold_height": HoldHeight, "walker": Walker,
+         "jumper": Jumper}
+"""factory name (make_<name>, make_<name>_vector) -> task class"""
 
 __all__ = ["MassSpringEnv", "MassSpringVectorEnv", "observation_layout", "env_parameters",
-           "make_soft_landing", "make_hold_height", "make_soft_landing_vector",
-           "make_hold_height_vector"]
+           "TASKS"] + [f"make_{name}{kind}" for name in TASKS for kind in ("", "_vector")]
 
 
 def env_parameters(task_class) -> list[inspect.Parameter]:
@@ -68,10 +71,7 @@ def _factories(task_class):
     return make, make_vector
 
 
-make_soft_landing, make_soft_landing_vector = _factories(SoftLanding)
-make_hold_height, make_hold_height_vector = _factories(HoldHeight)
-for _function, _name in [(make_soft_landing, "make_soft_landing"),
-                         (make_soft_landing_vector, "make_soft_landing_vector"),
-                         (make_hold_height, "make_hold_height"),
-                         (make_hold_height_vector, "make_hold_height_vector")]:
-    _function.__name__ = _function.__qualname__ = _name
+for _name, _task_class in TASKS.items():
+    for _function, _suffix in zip(_factories(_task_class), ("", "_vector")):
+        _function.__name__ = _function.__qualname__ = f"make_{_name}{_suffix}"
+        globals()[_function.__name__] = _function

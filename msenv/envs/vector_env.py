@@ -16,7 +16,7 @@ from numba import njit
 from msenv.actuators import (ACTUATORS, FORCE_MODES, ForceActuator, MuscleActuator,
                              StiffnessActuator)
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.physics.body import CELL_SIZE_RANGE, voxel_mask
+from msenv.physics.body import CELL_SIZE_RANGE, MAX_RESOLUTION, voxel_mask
 from msenv.physics.params import RANGES, check_integer, check_range
 from msenv.physics.simulator import MAX_BODIES, MAX_SUBSTEPS, compiled_call, real_array
 from msenv.tasks.base import Task, check_choice, check_interval
@@ -107,7 +107,7 @@ def make_body(body, resolution: int, size: float, actuated=None) -> Body:
         raise ValueError(f"actuated is for a voxel-mask body; body={body!r} is a preset "
                          f"(its muscles, if any, are its own)")
     if body in ROBOTS:
-        if check_integer("resolution", resolution) != 1:
+        if check_integer("resolution", resolution, high=MAX_RESOLUTION) != 1:
             raise ValueError(f"resolution must be 1 for body={body!r}, got {resolution!r}")
         mask, muscles = ROBOTS[body]
         return Body.from_voxels(mask, cell_size=check_range("size", size, *CELL_SIZE_RANGE,

@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 import msenv  # noqa: F401  (registers the ids)
 from msenv.envs import ENV_ARGUMENTS, env_parameters, make_hold_height, make_soft_landing_vector
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.tasks import HoldHeight, SoftLanding
+from msenv.tasks import HoldHeight, Jumper, SoftLanding, Walker
 
-IDS = {"msenv/SoftLanding-v0": SoftLanding, "msenv/HoldHeight-v0": HoldHeight}
+IDS = {"msenv/SoftLanding-v0": SoftLanding, "msenv/HoldHeight-v0": HoldHeight,
+       "msenv/Walker-v0": Walker, "msenv/Jumper-v0": Jumper}
 
 
 @pytest.mark.parametrize(

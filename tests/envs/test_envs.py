@@ -243,7 +243,7 @@ def test_human_render_mode_shows_frames_headless():
     env.close()
 
 
-@pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight"])
+@pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight", "Walker", "Jumper"])
 def test_task_docstrings_follow_gymnasiums_format(task):
     import msenv.tasks
 

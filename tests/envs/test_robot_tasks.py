@@ -1,0 +1,253 @@
+"""The muscle tasks (Walker, Jumper, Carrier, Pusher): checkers, exact batching, determinism,
+reward terms, bad input, room for control, and a task of one's own from the public classes."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import msenv  # noqa: F401  (registers the ids)
+from agents.heuristics import jump_pulse, muscles_at_rest, periodic_gait, random_policy
+from agents.rollout import first_episodes
+
+IDS = ["msenv/Walker-v0", "msenv/Jumper-v0"]
+HELD_OUT = range(500, 508)
+"""seeds none of the searches saw (they ran on 0-7)"""
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env_passes_without_warnings(env_id):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id).unwrapped)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_stable_baselines3_check_env_passes(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(gym.make(env_id), warn=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_vector_env_equals_single_envs_across_autoresets(env_id):
+    num_envs, seed = 3, 11
+    vector = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    singles = [gym.make(env_id) for _ in range(num_envs)]
+    steps = gym.spec(env_id).max_episode_steps + 30  # through the time limit and a reset
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (steps, num_envs) + singles[0].action_space.shape)
+    obs, _ = vector.reset(seed=seed)
+    for i, env in enumerate(singles):
+        np.testing.assert_allclose(obs[i], env.reset(seed=seed + i)[0], rtol=0, atol=1e-6)
+    ended = np.zeros(num_envs, dtype=bool)
+    episodes = 0
+    for t in range(steps):
+        obs, rewards, terminated, truncated, _ = vector.step(actions[t])
+        for i, env in enumerate(singles):
+            if ended[i]:  # NEXT_STEP: this step reset env i and ignored its action
+                single = (env.reset()[0], 0.0, False, False)
+            else:
+                single = env.step(actions[t, i])[:4]
+            np.testing.assert_allclose(obs[i], single[0], rtol=0, atol=1e-6)
+            assert rewards[i] == pytest.approx(single[1], abs=1e-9)
+            assert (terminated[i], truncated[i]) == (single[2], single[3])
+        ended = terminated | truncated
+        episodes += ended.sum()
+    assert episodes >= num_envs
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_same_seed_and_actions_give_the_same_trajectory(env_id):
+    def rollout(seed):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed)
+        trajectory = [obs]
+        for action in np.random.default_rng(0).uniform(-1, 1, (40,) + env.action_space.shape):
+            trajectory.append(env.step(action)[0])
+        return np.array(trajectory)
+
+    np.testing.assert_array_equal(rollout(7), rollout(7))
+    assert not np.allclose(rollout(7)[0], rollout(8)[0])  # the seed moves the start
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reward_terms_sum_to_the_reward_and_observations_stay_in_space(env_id):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=3)
+    for _ in range(60):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs)
+        terms = [value for key, value in info.items() if key.startswith("reward_")]
+        assert len(terms) >= 4
+        assert sum(terms) == pytest.approx(reward, abs=1e-12)
+        assert "sim_unstable" in info and "is_success" in info
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_observation_layout_names_every_entry_and_the_actuation_is_the_last_action(env_id):
+    env = gym.make(env_id).unwrapped
+    layout = env.observation_layout
+    covered = np.zeros(env.observation_space.shape[0], dtype=int)
+    for part in layout.values():
+        covered[part] += 1
+    assert (covered == 1).all()
+    env.reset(seed=0)
+    action = np.linspace(-1, 1, env.action_space.shape[0]).astype(np.float32)
+    obs, *_ = env.step(action)
+    np.testing.assert_allclose(obs[layout["actuation"]], action, atol=1e-7)
+    assert list(layout)[-1] == "actuation"
+
+
+def test_walker_rewards_the_distance_walked():
+    env = gym.make("msenv/Walker-v0", ctrl_weight=0.0)
+    env.reset(seed=0)
+    start = env.unwrapped.sim.centroid()[0, 0]
+    total = 0.0
+    gait = periodic_gait("msenv/Walker-v0")
+    obs = np.zeros((1, 1))
+    for _ in range(100):
+        total += env.step(gait(obs)[0])[1]
+    walked = env.unwrapped.sim.centroid()[0, 0] - start
+    assert walked > 1.0
+    assert total == pytest.approx(walked, rel=1e-9)
+
+
+def test_jumper_pays_only_for_new_heights():
+    env = gym.make("msenv/Jumper-v0", drift_weight=0.0)
+    env.reset(seed=0)
+    pulse = jump_pulse()
+    start = env.unwrapped.task.start_height[0]
+    peak, total, obs = -np.inf, 0.0, np.zeros((1, 1))
+    for _ in range(150):
+        _, reward, _, _, info = env.step(pulse(obs)[0])
+        total += reward
+        peak = max(peak, env.unwrapped.sim.centroid()[0, 1])
+        assert reward >= 0.0  # coming down costs nothing
+    assert total == pytest.approx(10.0 * (peak - start), rel=1e-9)
+    assert peak - start > 1.0 and info["is_success"]
+
+
+@pytest.mark.parametrize("env_id, heuristic", [("msenv/Walker-v0", "gait"),
+                                               ("msenv/Jumper-v0", "gait"),
+                                               ("msenv/Jumper-v0", "pulse")])
+def test_the_tuned_open_loop_controller_leaves_random_and_rest_far_behind(env_id, heuristic):
+    size = gym.make(env_id).action_space.shape[0]
+    policy = jump_pulse() if heuristic == "pulse" else periodic_gait(env_id)
+    tuned, tuned_success, _ = first_episodes(policy, HELD_OUT, env_id)
+    floor = max(first_episodes(random_policy(size), HELD_OUT, env_id)[0].mean(),
+                first_episodes(muscles_at_rest(size), HELD_OUT, env_id)[0].mean())
+    # Held-out measured: the walker's gait 8.7 m against 0.0 m; the jumper's 15 against -0.1.
+    assert tuned.mean() > floor + 5.0
+    assert tuned_success.all()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_a_body_without_muscles_is_named(env_id):
+    with pytest.raises(ValueError, match="body must have actuated cells"):
+        gym.make(env_id, body="cube")
+    with pytest.raises(ValueError, match="body must have actuated cells"):
+        gym.make(env_id, body=np.ones((2, 1, 1), dtype=bool))
+
+
+@pytest.mark.parametrize("actuated, match", [
+    (np.ones((2, 2, 2), dtype=bool), "actuated must be an \\(X, Y, Z\\) bool mask of the body"),
+    (np.full((3, 1, 1), 0.5), "actuated must be"),
+    (np.array([[[True]], [[True]], [[True]]]), "only filled cells"),
+])
+def test_an_actuated_mask_that_does_not_match_the_voxels_is_named(actuated, match):
+    body = np.array([[[True]], [[False]], [[True]]])
+    with pytest.raises(ValueError, match=match):
+        gym.make("msenv/Walker-v0", body=body, actuated=actuated)
+    with pytest.raises(ValueError, match="actuated is for a voxel-mask body"):
+        gym.make("msenv/Walker-v0", actuated=np.ones((3, 2, 1), dtype=bool))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_only_the_muscle_mode_is_allowed(env_id):
+    with pytest.raises(ValueError, match="action_mode must be one of 'muscle'"):
+        gym.make(env_id, action_mode="force")
+    with pytest.raises(ValueError, match="action_mode must be one of 'stiffness', 'force'"):
+        gym.make("msenv/HoldHeight-v0", action_mode="muscle")
+
+
+def test_a_robot_of_ones_own_is_given_by_body_and_actuated():
+    mask = np.zeros((4, 2, 1), dtype=bool)
+    mask[:, 1] = True
+    mask[[0, 3], 0] = True
+    muscles = mask.copy()
+    muscles[1:3, 1] = False  # a passive back between two muscular legs
+    env = gym.make("msenv/Walker-v0", body=mask, actuated=muscles, size=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    assert env.action_space.shape == (4,)
+    assert env.unwrapped.body.num_particles == 28  # 5 x 2 x 2 of the back, 2 x 2 x 2 of the feet
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(ctrl_weight=-1.0), "ctrl_weight"), (dict(success_distance=0.0), "success_distance"),
+    (dict(start_noise=0.5), "start_noise"), (dict(muscle_strength=1.0), "muscle_strength"),
+])
+def test_bad_walker_arguments_are_named(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("msenv/Walker-v0", **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(height_weight=np.nan), "height_weight"), (dict(drift_weight=-1.0), "drift_weight"),
+    (dict(success_height=0.0), "success_height"),
+])
+def test_bad_jumper_arguments_are_named(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("msenv/Jumper-v0", **kwargs)
+
+
+# ------------------------------------------------------------- a task of one's own
+def test_a_throwaway_task_is_built_from_the_public_task_and_actuator_classes():
+    from msenv.actuators import ACTUATORS, MuscleActuator
+    from msenv.envs import MassSpringEnv, MassSpringVectorEnv
+    from msenv.tasks import Task
+
+    class Crouch(Task):
+        """Squat: keep the centroid low, by muscles."""
+
+        action_modes = ("muscle",)
+        default_action_mode = "muscle"
+        extra_names = ("height",)
+
+        def initial_state(self, index, rng):
+            return self.body.positions, np.zeros_like(self.body.positions)
+
+        def extras(self, sim):
+            return sim.centroid()[:, 1:2]
+
+        def extra_bounds(self):
+            return np.array([-10.0]), np.array([10.0])
+
+        def outcome(self, sim, action):
+            height = sim.centroid()[:, 1]
+            terms = {"low": -height * self.control_dt,
+                     "effort": -0.01 * (action ** 2).mean(axis=1)}
+            return terms, np.zeros(self.num_envs, bool), height < 0.8
+
+    mask = np.ones((1, 2, 1), dtype=bool)
+    assert ACTUATORS["muscle"] is MuscleActuator
+    env = MassSpringEnv(Crouch(), body=mask, actuated=mask)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)  # made without gymnasium.make: no spec
+    assert isinstance(env.vector.actuator, MuscleActuator)
+    vector = MassSpringVectorEnv(Crouch(), num_envs=2, body=mask, actuated=mask)
+    vector.reset(seed=0)
+    for _ in range(100):  # both cells contracted: the tower shrinks to 70 %
+        _, reward, _, _, info = vector.step(-np.ones((2, 2)))
+    np.testing.assert_allclose(info["reward_low"] + info["reward_effort"] + info["reward_unstable"]
+                               + info["reward_escaped"], reward)
+    assert vector.sim.centroid()[0, 1] == pytest.approx(0.7, abs=0.03)
+    assert info["is_success"].tolist() == [False, False]  # none ended: only the flag at ends
+    assert vector.task.outcome(vector.sim, -np.ones((2, 2)))[2].all()
