@@ -89,11 +89,16 @@ def main(argv=None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("env_id")
     parser.add_argument("--seed", type=int, default=0, help="the search's own random seed")
+    parser.add_argument("--per-frequency", type=int, default=48,
+                        help="random phase vectors tried at each frequency")
+    parser.add_argument("--rounds", type=int, default=6, help="rounds of perturbing the best")
+    parser.add_argument("--per-round", type=int, default=48, help="perturbations per round")
     args = parser.parse_args(argv)
+    gait = search_gait(args.env_id, seed=args.seed, per_frequency=args.per_frequency,
+                       rounds=args.rounds, per_round=args.per_round)
+    result = {"gait": gait}
     if args.env_id == "msenv/Jumper-v0":
-        result = {"gait": search_gait(args.env_id, seed=args.seed), "pulse": search_pulse()}
-    else:
-        result = {"gait": search_gait(args.env_id, seed=args.seed)}
+        result["pulse"] = search_pulse()
     print(json.dumps({args.env_id: result}, indent=2))
 
 

@@ -171,9 +171,13 @@ def muscles_at_rest(action_size: int):
 GAITS = {
     "msenv/Walker-v0": dict(frequency=2.0004, phases=[0.8427, 3.7628, 2.4224, 4.6385, 5.9668]),
     "msenv/Jumper-v0": dict(frequency=1.576, phases=[3.2129, 3.7637, 3.2457, 3.1504]),
+    "msenv/Carrier-v0": dict(frequency=2.8614, phases=[6.0525, 6.2079, 4.7902, 5.1572, 5.7915]),
+    "msenv/Pusher-v0": dict(frequency=1.0159, phases=[2.4797, 5.4066, 5.0581, 0.6956, 0.4266]),
 }
 """the best periodic gait of each task with its default robot, from
-`python -m agents.gait_search ENV_ID` (seed 0; training seeds 0-7)"""
+`python -m agents.gait_search ENV_ID` (training seeds 0-7); Pusher's from a longer search,
+`python -m agents.gait_search msenv/Pusher-v0 --seed 1 --per-frequency 96 --rounds 10
+--per-round 64` (the default search found a gait of 0.65 on the training seeds, this one 2.30)"""
 JUMP_PULSE = dict(crouch=0.5, extend=0.76)
 """s of the best contract-then-extend pulse on Jumper-v0, from
 `python -m agents.gait_search msenv/Jumper-v0` (training seeds 0-7)"""

@@ -32,3 +32,15 @@ register(
     vector_entry_point="msenv.envs:make_jumper_vector",
     max_episode_steps=150,  # 3 s: a crouch, a jump and its landing, or a few in a row
 )
+register(
+    id="msenv/Carrier-v0",
+    entry_point="msenv.envs:make_carrier",
+    vector_entry_point="msenv.envs:make_carrier_vector",
+    max_episode_steps=250,
+)
+register(
+    id="msenv/Pusher-v0",
+    entry_point="msenv.envs:make_pusher",
+    vector_entry_point="msenv.envs:make_pusher_vector",
+    max_episode_steps=250,
+)

@@ -16,6 +16,10 @@ A native row also gives the physics ceiling: env steps/s of `Simulator.step(10)`
 same B, what the env would reach with no Python around the physics. Figures compared with each
 other (native, its ceiling, Sync and Async at the same B) are measured interleaved, repeat by
 repeat; each is the median of its repeats.
+
+Then the robot tasks (Walker, Jumper, Carrier, Pusher), each with its defaults and random muscle
+actions: its single env, its native vector env and SyncVectorEnv at B = 1024 (64 quick),
+interleaved.
 """
 
 from __future__ import annotations
@@ -32,6 +36,14 @@ SOFT_ID = "msenv/SoftLanding-v0"  # its single env is timed too, for reference
 SINGLE_TARGET = 20_000.0  # env steps/s of the single env via gymnasium.make
 NATIVE_TARGET = (1024, 1_000_000.0)  # env steps/s of the native vector env at this B
 SYNC_RATIO_TARGET = 100.0  # native over SyncVectorEnv at the same B
+TASK_TARGETS = {
+    "msenv/Walker-v0": 300_000.0, "msenv/Jumper-v0": 300_000.0,
+    "msenv/Carrier-v0": 100_000.0, "msenv/Pusher-v0": 100_000.0,  # two bodies in contact
+}
+"""env steps/s of each robot task's native vector env at B = TASK_BATCH"""
+TASK_BATCH = 1024
+TASK_SYNC_RATIO_TARGET = 50.0  # each robot task's native env over SyncVectorEnv at TASK_BATCH
+TASK_SINGLE_TARGET = 10_000.0  # env steps/s of each robot task's single env via gymnasium.make
 
 
 def preload_forkserver() -> None:
@@ -92,12 +104,50 @@ def vector_runner(env, steps: int):
     return run, steps * env.num_envs, env.close
 
 
-def native_env(num_envs: int):
+def native_env(num_envs: int, env_id: str = ENV_ID):
     import gymnasium as gym
 
     import msenv  # noqa: F401
 
-    return gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+
+
+def task_rows(quick: bool = False) -> list[dict]:
+    """The robot tasks side by side: each one's single env, native vector env and
+    SyncVectorEnv at the same B (TASK_BATCH; 64 when quick), the three interleaved."""
+    import functools
+
+    from gymnasium.vector import SyncVectorEnv
+
+    repeats = 3 if quick else 5
+    num_envs = 64 if quick else TASK_BATCH
+    rows = []
+    for env_id, target in TASK_TARGETS.items():
+        steps = _steps_for(num_envs, quick)
+        maker = functools.partial(make_single, env_id)
+        with contextlib.ExitStack() as stack:
+            runners = {"single": enter(stack, single_runner(2000 if quick else 10000, env_id)),
+                       "native": enter(stack, vector_runner(native_env(num_envs, env_id), steps)),
+                       "sync": enter(stack, vector_runner(
+                           SyncVectorEnv([maker for _ in range(num_envs)]), max(3, steps // 16)))}
+            rates = interleaved(runners, repeats, 0.0)
+        ratio = rates["native"] / rates["sync"]
+        rows.append(dict(section="envs", name=f"{env_id}: gymnasium.make single env",
+                         num_envs=1, processes=1, env_steps_per_s=rates["single"],
+                         target=f">= {TASK_SINGLE_TARGET:,.0f} steps/s",
+                         met="yes" if rates["single"] >= TASK_SINGLE_TARGET else "no"))
+        row = dict(section="envs", name=f"{env_id}: native vector env", num_envs=num_envs,
+                   processes=1, env_steps_per_s=rates["native"],
+                   ratio_to_single=rates["native"] / rates["single"])
+        if num_envs == TASK_BATCH:
+            row["target"] = f">= {target:,.0f} steps/s"
+            row["met"] = "yes" if rates["native"] >= target else "no"
+        rows.append(row)
+        rows.append(dict(section="envs", name=f"{env_id}: Gymnasium SyncVectorEnv",
+                         num_envs=num_envs, processes=1, env_steps_per_s=rates["sync"],
+                         native_over_this=ratio, target=f"native >= {TASK_SYNC_RATIO_TARGET:g}x",
+                         met="yes" if ratio >= TASK_SYNC_RATIO_TARGET else "no"))
+    return rows
 
 
 def physics_runner(num_envs: int, params, substeps: int, steps: int):
@@ -192,4 +242,4 @@ def run(quick: bool = False) -> list[dict]:
                 ratio_to_single=rates["async"] / single, native_over_this=rate / rates["async"],
                 note=note))
     other_rows.sort(key=lambda r: ("Async" in r["name"], r["num_envs"]))
-    return rows + native_rows + other_rows
+    return rows + native_rows + other_rows + task_rows(quick)

@@ -1,10 +1,13 @@
 """Tasks: initial state, observation extras, reward terms and episode ends, one module each."""
 
 from msenv.tasks.base import Task
+from msenv.tasks.carrier import Carrier
 from msenv.tasks.hold_height import HoldHeight
 from msenv.tasks.jumper import Jumper
-from msenv.tasks.robot import RobotTask
+from msenv.tasks.pusher import Pusher
+from msenv.tasks.robot import BoxTask, RobotTask
 from msenv.tasks.soft_landing import SoftLanding
 from msenv.tasks.walker import Walker
 
-__all__ = ["Task", "RobotTask", "SoftLanding", "HoldHeight", "Walker", "Jumper"]
+__all__ = ["Task", "RobotTask", "BoxTask", "SoftLanding", "HoldHeight", "Walker", "Jumper",
+           "Carrier", "Pusher"]

@@ -18,6 +18,10 @@ ROBOT_STIFFNESS = 200.0
 """N/m of every spring of the robot tasks: soft enough that a muscle's pull is a few times the
 body's weight (at the env's 2,000 N/m a jump rose 20 m), stiff enough to sag 5 % of a cell"""
 
+CONTACT_MARGIN = 0.05
+"""contact between bodies pushes from this fraction of the scene's shortest cell edge outside
+a face (msenv/physics/kernels/stages/contact.py): where one body rests on another"""
+
 
 class RobotTask(Task):
     """Base class of the tasks of a muscle-driven voxel robot (see the module docstring)."""
@@ -97,6 +101,41 @@ class RobotTask(Task):
     def robot_centroid_at(self, positions: np.ndarray) -> np.ndarray:
         """(3,) m mean position of the robot's particles in (N, 3) `positions`."""
         return positions[self.robot_particles].mean(axis=0)
+
+
+class BoxTask(RobotTask):
+    """A robot task with a passive soft box (a cube of `box_size`, the robot's particle mass
+    and springs) in the scene: the box's position and velocity relative to the robot's
+    centroid are observed (box_position, box_velocity: 3 each, before the actuation)."""
+
+    own_extras = (("box_position", 3), ("box_velocity", 3))
+
+    def _set_box_size(self, box_size: float) -> None:
+        self.box_size = check_range("box_size", box_size, 0.1, 10.0, True, True)
+
+    def box_origin(self, robot: Body) -> np.ndarray:
+        """(3,) m the box's min corner for `robot`."""
+        raise NotImplementedError
+
+    def objects(self, robot):
+        return [Body.cube(size=self.box_size, origin=self.box_origin(robot))]
+
+    def bind(self, body, num_envs, control_dt, action_mode):
+        super().bind(body, num_envs, control_dt, action_mode)
+        self.box_particles = np.flatnonzero(body.components == 1)
+        self._never = np.zeros(num_envs, dtype=bool)
+        self._never.flags.writeable = False
+
+    def box_centroid(self, sim) -> np.ndarray:
+        """(B, 3) m mean position of the box's particles."""
+        return sim.centroid(self.box_particles)
+
+    def own_extras_of(self, sim):
+        extras = np.empty((self.num_envs, 6))
+        extras[:, :3] = self.box_centroid(sim) - self.robot_centroid(sim)
+        extras[:, 3:] = (sim.centroid_velocity(self.box_particles)
+                         - sim.centroid_velocity(self.robot_particles))
+        return extras
 
 
 def control_cost(action: np.ndarray, weight: float, dt: float) -> np.ndarray:

@@ -243,7 +243,8 @@ def test_human_render_mode_shows_frames_headless():
     env.close()
 
 
-@pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight", "Walker", "Jumper"])
+@pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight", "Walker", "Jumper", "Carrier",
+                                  "Pusher"])
 def test_task_docstrings_follow_gymnasiums_format(task):
     import msenv.tasks
 
