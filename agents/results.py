@@ -1,7 +1,8 @@
-"""Regenerate the README's results tables: random, heuristics, PPO and SAC on both tasks.
+"""Regenerate the README's results tables: random, heuristics, PPO (and SAC) on every task.
 
     python -m agents.results                  # train 3 seeds per config, evaluate, write tables
     python -m agents.results --skip-train     # only re-evaluate existing run directories
+    python -m agents.results --task msenv/Walker-v0   # one task; the others' tables are kept
 
 Every row is scored on the same 100 evaluation episodes (seeds 10000-10099, disjoint from
 training); a learned row pools its 3 training seeds (300 episodes). Writes results/results.md,
@@ -18,13 +19,22 @@ from pathlib import Path
 import numpy as np
 
 from agents.config import bundled_configs, load_config
-from agents.heuristics import (LandingSchedule, best_constant_stiffness, episode_returns,
-                               hold_height_pd, random_policy)
+from agents.heuristics import (GAITS, LandingSchedule, best_constant_stiffness,
+                               episode_returns, hold_height_pd, jump_pulse, muscles_at_rest,
+                               periodic_gait, random_policy)
 
 TASKS = {
     "msenv/HoldHeight-v0": ("ppo_hold_height", "sac_hold_height"),
     "msenv/SoftLanding-v0": ("ppo_soft_landing", "sac_soft_landing"),
+    "msenv/Walker-v0": ("ppo_walker",),
+    "msenv/Jumper-v0": ("ppo_jumper",),
+    "msenv/Carrier-v0": ("ppo_carrier",),
+    "msenv/Pusher-v0": ("ppo_pusher",),
 }
+"""each task's learned configs (configs/<name>.yaml)"""
+MUSCLES = {"msenv/Walker-v0": 5, "msenv/Jumper-v0": 4, "msenv/Carrier-v0": 5,
+           "msenv/Pusher-v0": 5}
+"""the robot tasks' action sizes (their default robots' muscles)"""
 EVAL_SEEDS = range(10_000, 10_100)
 GRID_SEEDS = range(16)
 """drops the constant-stiffness grid search is run on (not the evaluation drops)"""
@@ -41,9 +51,20 @@ def _row(name, returns, success, command, train_s=None):
 def heuristic_rows(env_id: str) -> list[dict]:
     """Random and the heuristic controllers of `env_id`, on the evaluation episodes."""
     rows = []
-    returns, success = episode_returns(random_policy(3), EVAL_SEEDS, env_id)
+    returns, success = episode_returns(random_policy(MUSCLES.get(env_id, 3)), EVAL_SEEDS, env_id)
     rows.append(_row("random", returns, success, "python -m agents.results --skip-train"))
-    if env_id == "msenv/HoldHeight-v0":
+    if env_id in MUSCLES:
+        returns, success = episode_returns(muscles_at_rest(MUSCLES[env_id]), EVAL_SEEDS, env_id)
+        rows.append(_row("muscles at rest", returns, success, "agents.heuristics.muscles_at_rest"))
+        gait = GAITS[env_id]
+        returns, success = episode_returns(periodic_gait(env_id), EVAL_SEEDS, env_id)
+        rows.append(_row(f"periodic gait, {gait['frequency']:.2f} Hz (heuristic)", returns,
+                         success, "agents.heuristics.periodic_gait"))
+        if env_id == "msenv/Jumper-v0":
+            returns, success = episode_returns(jump_pulse(), EVAL_SEEDS, env_id)
+            rows.append(_row("contract-then-extend pulse (heuristic)", returns, success,
+                             "agents.heuristics.jump_pulse"))
+    elif env_id == "msenv/HoldHeight-v0":
         returns, success = episode_returns(hold_height_pd, EVAL_SEEDS, env_id)
         rows.append(_row("PD controller (heuristic)", returns, success,
                          "agents.heuristics.hold_height_pd"))
@@ -105,9 +126,13 @@ def plot_curves(run_dirs: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, panels = plt.subplots(1, len(run_dirs), figsize=(6 * len(run_dirs), 3.6))
+    columns = min(3, len(run_dirs))
+    rows = -(-len(run_dirs) // columns)
+    figure, panels = plt.subplots(rows, columns, figsize=(6 * columns, 3.6 * rows), squeeze=False)
+    for axes in panels.ravel()[len(run_dirs):]:
+        axes.set_visible(False)
     panels = np.atleast_1d(panels)
-    for axes, (env_id, by_config) in zip(panels, run_dirs.items()):
+    for axes, (env_id, by_config) in zip(panels.ravel(), run_dirs.items()):
         for color, (config_name, dirs) in zip(("C0", "C1"), by_config.items()):
             for k, run_dir in enumerate(dirs):
                 history = json.loads((run_dir / "evaluations.json").read_text())
@@ -135,7 +160,10 @@ def main(argv=None) -> None:
                         help="only this task (repeatable)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    tables, run_dirs, text = {}, {}, []
+    # A run of some tasks keeps the other tasks' tables from the previous runs.
+    saved = args.out / "results.json"
+    tables = json.loads(saved.read_text()) if saved.is_file() else {}
+    run_dirs = {}
     for env_id in args.task or TASKS:
         start = time.perf_counter()
         rows = heuristic_rows(env_id)
@@ -145,10 +173,19 @@ def main(argv=None) -> None:
             rows.append(row)
             run_dirs[env_id][config_name] = dirs
         tables[env_id] = rows
-        text.append(f"### {env_id}\n\n{markdown(rows)}\n")
-        print(text[-1], f"({time.perf_counter() - start:.0f} s)")
+        print(f"### {env_id}\n\n{markdown(rows)}\n", f"({time.perf_counter() - start:.0f} s)")
+    tables = {env_id: tables[env_id] for env_id in TASKS if env_id in tables}
+    text = [f"### {env_id}\n\n{markdown(rows)}\n" for env_id, rows in tables.items()]
     (args.out / "results.md").write_text("\n".join(text))
     (args.out / "results.json").write_text(json.dumps(tables, indent=2))
+    # Curves of every task whose runs are there (this run's and earlier ones').
+    for env_id in TASKS:
+        dirs = {name: [args.runs / f"{name}-seed{seed}" for seed in args.seeds]
+                for name in TASKS[env_id]}
+        if env_id not in run_dirs and all((d / "evaluations.json").is_file()
+                                          for found in dirs.values() for d in found):
+            run_dirs[env_id] = dirs
+    run_dirs = {env_id: run_dirs[env_id] for env_id in TASKS if env_id in run_dirs}
     plot_curves(run_dirs, args.out / "curves.png")
     print(f"wrote {args.out}/results.md, results.json, curves.png")
 

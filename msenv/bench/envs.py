@@ -18,7 +18,7 @@ other (native, its ceiling, Sync and Async at the same B) are measured interleav
 repeat; each is the median of its repeats.
 
 Then the robot tasks (Walker, Jumper, Carrier, Pusher), each with its defaults and random muscle
-actions: its single env, its native vector env and SyncVectorEnv at B = 1024 (64 quick),
+actions: its single env, its native vector env and SyncVectorEnv at B = 1024 (16 quick),
 interleaved.
 """
 
@@ -42,6 +42,7 @@ TASK_TARGETS = {
 }
 """env steps/s of each robot task's native vector env at B = TASK_BATCH"""
 TASK_BATCH = 1024
+QUICK_TASK_BATCH = 16
 TASK_SYNC_RATIO_TARGET = 50.0  # each robot task's native env over SyncVectorEnv at TASK_BATCH
 TASK_SINGLE_TARGET = 10_000.0  # env steps/s of each robot task's single env via gymnasium.make
 
@@ -114,19 +115,22 @@ def native_env(num_envs: int, env_id: str = ENV_ID):
 
 def task_rows(quick: bool = False) -> list[dict]:
     """The robot tasks side by side: each one's single env, native vector env and
-    SyncVectorEnv at the same B (TASK_BATCH; 64 when quick), the three interleaved."""
+    SyncVectorEnv at the same B (TASK_BATCH; QUICK_TASK_BATCH when quick), the three
+    interleaved."""
     import functools
 
     from gymnasium.vector import SyncVectorEnv
 
+    # Quick: a smoke run of every row (the contact scenes step at a few thousand a second).
     repeats = 3 if quick else 5
-    num_envs = 64 if quick else TASK_BATCH
+    num_envs = QUICK_TASK_BATCH if quick else TASK_BATCH
     rows = []
     for env_id, target in TASK_TARGETS.items():
-        steps = _steps_for(num_envs, quick)
+        # About 20k env steps per repeat: a contact scene at B = 1024 steps a few thousand a second.
+        steps = 20 if quick else max(6, 20_000 // num_envs)
         maker = functools.partial(make_single, env_id)
         with contextlib.ExitStack() as stack:
-            runners = {"single": enter(stack, single_runner(2000 if quick else 10000, env_id)),
+            runners = {"single": enter(stack, single_runner(300 if quick else 3000, env_id)),
                        "native": enter(stack, vector_runner(native_env(num_envs, env_id), steps)),
                        "sync": enter(stack, vector_runner(
                            SyncVectorEnv([maker for _ in range(num_envs)]), max(3, steps // 16)))}

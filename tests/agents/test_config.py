@@ -10,9 +10,10 @@ from agents.config import ConfigError, from_dict, load_config
 CONFIGS = sorted(Path(__file__).resolve().parents[2].joinpath("configs").glob("*.yaml"))
 
 
-def test_there_are_ppo_and_sac_configs_for_both_tasks():
+def test_there_are_ppo_and_sac_configs_for_both_tasks_and_ppo_for_the_robots():
     names = {path.stem for path in CONFIGS}
-    assert {"ppo_hold_height", "sac_hold_height", "ppo_soft_landing", "sac_soft_landing"} <= names
+    assert {"ppo_hold_height", "sac_hold_height", "ppo_soft_landing", "sac_soft_landing",
+            "ppo_walker", "ppo_jumper", "ppo_carrier", "ppo_pusher"} <= names
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
@@ -76,7 +77,7 @@ def test_the_configs_are_bundled_by_name():
 def test_an_unknown_config_name_lists_the_bundled_ones():
     from agents.config import config_file
 
-    with pytest.raises(ConfigError, match="bundled: demo, ppo_hold_height"):
+    with pytest.raises(ConfigError, match="bundled: demo, ppo_carrier, ppo_hold_height"):
         config_file("ppo_hold_hieght")
 
 

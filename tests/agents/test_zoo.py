@@ -11,8 +11,13 @@ from agents.config import read_yaml
 ZOO = Path(__file__).resolve().parents[2] / "configs" / "zoo" / "ppo.yml"
 
 
-def test_zoo_config_covers_both_tasks():
-    assert set(read_yaml(ZOO.read_text())) == {"msenv/HoldHeight-v0", "msenv/SoftLanding-v0"}
+def test_zoo_config_covers_every_task():
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    ids = {env_id for env_id in gym.registry if env_id.startswith("msenv/")}
+    assert set(read_yaml(ZOO.read_text())) == ids
 
 
 def test_rl_zoo3_enjoy_starts():

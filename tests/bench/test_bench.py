@@ -19,6 +19,9 @@ ENVS = {
     *(("native vector env (make_vec, vector_entry_point)", b) for b in (2, 16, 64, 1024)),
     ("Gymnasium SyncVectorEnv over gymnasium.make", 64),
     ("Gymnasium AsyncVectorEnv over gymnasium.make", 2),
+    *((f"{env_id}: {kind}", 1 if kind.startswith("gymnasium.make") else 16)
+      for env_id in ("msenv/Walker-v0", "msenv/Jumper-v0", "msenv/Carrier-v0", "msenv/Pusher-v0")
+      for kind in ("gymnasium.make single env", "native vector env", "Gymnasium SyncVectorEnv")),
 }
 TRAIN_KINDS = ("DummyVecEnv", "SubprocVecEnv", "msenv.sb3.make_vec_env")
 
@@ -98,6 +101,9 @@ def test_envs_rows(result):
         if "Sync" in row["name"] or "Async" in row["name"]:
             assert row["native_over_this"] > 0
     native = {r["num_envs"]: r for r in rows if r["name"].startswith("native")}
+    for row in rows:
+        if row["name"].endswith(": Gymnasium SyncVectorEnv"):  # each task's, at the same B
+            assert row["met"] in ("yes", "no") and row["native_over_this"] > 0
     assert native[1024]["met"] in ("yes", "no")
     assert native[1024]["physics_only_steps_per_s"] > 0
 

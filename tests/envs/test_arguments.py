@@ -173,6 +173,9 @@ def _either(plausible):
 
 _FUZZ = settings(max_examples=400, deadline=None, derandomize=True, database=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_FUZZ_CONTACT = settings(_FUZZ, max_examples=100)
+"""the scenes of two bodies in contact step some 10x slower: fewer examples keep the suite short"""
+CONTACT_IDS = ("msenv/Carrier-v0", "msenv/Pusher-v0")
 
 
 def _runs_finite(env, seed: int) -> None:
@@ -194,7 +197,7 @@ def test_fuzzed_keywords_are_rejected_by_name_or_run_finite(env_id, task_class):
     parameters = [(p.name, p.default) for p in env_parameters(task_class)
                   if p.name not in ("render_mode", "render_width", "render_height")]
 
-    @_FUZZ
+    @(_FUZZ_CONTACT if env_id in CONTACT_IDS else _FUZZ)
     @given(_keywords(parameters))
     def check(kwargs):
         try:
