@@ -6,7 +6,7 @@
 
 Every row is scored on the same 100 evaluation episodes (seeds 10000-10099, disjoint from
 training); a learned row pools its 3 training seeds (300 episodes). Writes results/results.md,
-results/results.json and results/curves.png.
+results/results.json and results/curves.png (results/curves-<tasks>.png for some tasks).
 """
 
 from __future__ import annotations
@@ -178,16 +178,13 @@ def main(argv=None) -> None:
     text = [f"### {env_id}\n\n{markdown(rows)}\n" for env_id, rows in tables.items()]
     (args.out / "results.md").write_text("\n".join(text))
     (args.out / "results.json").write_text(json.dumps(tables, indent=2))
-    # Curves of every task whose runs are there (this run's and earlier ones').
-    for env_id in TASKS:
-        dirs = {name: [args.runs / f"{name}-seed{seed}" for seed in args.seeds]
-                for name in TASKS[env_id]}
-        if env_id not in run_dirs and all((d / "evaluations.json").is_file()
-                                          for found in dirs.values() for d in found):
-            run_dirs[env_id] = dirs
-    run_dirs = {env_id: run_dirs[env_id] for env_id in TASKS if env_id in run_dirs}
-    plot_curves(run_dirs, args.out / "curves.png")
-    print(f"wrote {args.out}/results.md, results.json, curves.png")
+    # The curves of this run's tasks: all of them in curves.png, some in a figure of their own
+    # (so that a run of some tasks leaves the figure of the others).
+    names = [env_id.split("/")[1].removesuffix("-v0").lower() for env_id in run_dirs]
+    figure = ("curves.png" if set(run_dirs) == set(TASKS)
+              else f"curves-{'-'.join(names)}.png")
+    plot_curves(run_dirs, args.out / figure)
+    print(f"wrote {args.out}/results.md, results.json, {figure}")
 
 
 if __name__ == "__main__":
