@@ -12,11 +12,14 @@ import inspect
 from msenv.envs.env import MassSpringEnv
 from msenv.envs.vector_env import (ENV_ARGUMENTS, MassSpringVectorEnv, arguments_table,
                                    observation_layout)
-from msenv.tasks import HoldHeight, SoftLanding
+from msenv.tasks import Carrier, HoldHeight, Jumper, Pusher, SoftLanding, Walker
+
+TASKS = {"soft_landing": SoftLanding, "hold_height": HoldHeight, "walker": Walker,
+         "jumper": Jumper, "carrier": Carrier, "pusher": Pusher}
+"""factory name (make_<name>, make_<name>_vector) -> task class"""
 
 __all__ = ["MassSpringEnv", "MassSpringVectorEnv", "observation_layout", "env_parameters",
-           "make_soft_landing", "make_hold_height", "make_soft_landing_vector",
-           "make_hold_height_vector"]
+           "TASKS"] + [f"make_{name}{kind}" for name in TASKS for kind in ("", "_vector")]
 
 
 def env_parameters(task_class) -> list[inspect.Parameter]:
@@ -26,6 +29,9 @@ def env_parameters(task_class) -> list[inspect.Parameter]:
             if p.name != "self"]
     env = [p for p in inspect.signature(MassSpringVectorEnv.__init__).parameters.values()
            if p.name not in ("self", "task", "num_envs", "max_episode_steps")]
+    # The task's own defaults of env arguments (its robot, its physics) replace the env's.
+    env = [p.replace(default=task_class.env_defaults[p.name]) if p.name in task_class.env_defaults
+           else p for p in env]
     return [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in task + env]
 
 
@@ -41,7 +47,7 @@ def _factories(task_class):
             raise TypeError(f"{task_class.__name__} env got an unexpected keyword argument "
                             f"{unknown[0]!r} (see help(msenv.envs.make_*) for the allowed ones)")
         task_kwargs = {key: kwargs.pop(key) for key in list(kwargs) if key in task_names}
-        return task_class(**task_kwargs), kwargs
+        return task_class(**task_kwargs), {**task_class.env_defaults, **kwargs}
 
     def make(**kwargs) -> MassSpringEnv:
         task, env_kwargs = split(kwargs)
@@ -65,10 +71,7 @@ def _factories(task_class):
     return make, make_vector
 
 
-make_soft_landing, make_soft_landing_vector = _factories(SoftLanding)
-make_hold_height, make_hold_height_vector = _factories(HoldHeight)
-for _function, _name in [(make_soft_landing, "make_soft_landing"),
-                         (make_soft_landing_vector, "make_soft_landing_vector"),
-                         (make_hold_height, "make_hold_height"),
-                         (make_hold_height_vector, "make_hold_height_vector")]:
-    _function.__name__ = _function.__qualname__ = _name
+for _name, _task_class in TASKS.items():
+    for _function, _suffix in zip(_factories(_task_class), ("", "_vector")):
+        _function.__name__ = _function.__qualname__ = f"make_{_name}{_suffix}"
+        globals()[_function.__name__] = _function

@@ -14,9 +14,11 @@ from hypothesis import strategies as st
 import msenv  # noqa: F401  (registers the ids)
 from msenv.envs import ENV_ARGUMENTS, env_parameters, make_hold_height, make_soft_landing_vector
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.tasks import HoldHeight, SoftLanding
+from msenv.tasks import Carrier, HoldHeight, Jumper, Pusher, SoftLanding, Walker
 
-IDS = {"msenv/SoftLanding-v0": SoftLanding, "msenv/HoldHeight-v0": HoldHeight}
+IDS = {"msenv/SoftLanding-v0": SoftLanding, "msenv/HoldHeight-v0": HoldHeight,
+       "msenv/Walker-v0": Walker, "msenv/Jumper-v0": Jumper, "msenv/Carrier-v0": Carrier,
+       "msenv/Pusher-v0": Pusher}
 
 
 @pytest.mark.parametrize(
@@ -171,6 +173,9 @@ def _either(plausible):
 
 _FUZZ = settings(max_examples=400, deadline=None, derandomize=True, database=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_FUZZ_CONTACT = settings(_FUZZ, max_examples=100)
+"""the scenes of two bodies in contact step some 10x slower: fewer examples keep the suite short"""
+CONTACT_IDS = ("msenv/Carrier-v0", "msenv/Pusher-v0")
 
 
 def _runs_finite(env, seed: int) -> None:
@@ -192,7 +197,7 @@ def test_fuzzed_keywords_are_rejected_by_name_or_run_finite(env_id, task_class):
     parameters = [(p.name, p.default) for p in env_parameters(task_class)
                   if p.name not in ("render_mode", "render_width", "render_height")]
 
-    @_FUZZ
+    @(_FUZZ_CONTACT if env_id in CONTACT_IDS else _FUZZ)
     @given(_keywords(parameters))
     def check(kwargs):
         try:
