@@ -36,7 +36,9 @@ def test_stable_baselines3_check_env_passes(env_id):
 
 CONTACT_BATCHING = pytest.mark.xfail(strict=True, reason=(
     "physics: a batch of colliding scenes leaves single runs after a violent contact (seed 12, "
-    "step 101 of these random actions: a robot particle at 33 m/s, then 5 cm apart); the env "
+    "step 101 of these random actions): the contact broad phase culls a pair in the single "
+    "run that the batch evaluates, a box particle inside the band of a robot face that the "
+    "contact has tilted past the robot's bounding box (msenv.physics contact stage); the env "
     "layer is exact, as the case of 40-step episodes shows"))
 
 
