@@ -198,6 +198,27 @@ class TrainConfig:
 
 
 # ---------------------------------------------------------------------------------- loading
+
+def _check_policy(config, bad) -> None:
+    """The policy section of either kind of config (`bad(key, message)` raises)."""
+    if config.policy.activation not in ACTIVATIONS:
+        bad("policy.activation", f"must be one of {', '.join(ACTIVATIONS)}, got "
+            f"{config.policy.activation!r}")
+    if not config.policy.net_arch or not all(
+            isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in config.policy.net_arch):
+        bad("policy.net_arch", f"must be a list of positive integers, got {config.policy.net_arch!r}")
+
+
+def _check_env(config, source: str, bad) -> None:
+    """env.id registered and env.kwargs accepted by its factory."""
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+
+    if config.env.id not in gym.registry:
+        bad("env.id", f"is not a registered environment id: {config.env.id!r}")
+    _check_env_kwargs(config, source)
+
 def load_config(path, overrides: dict | None = None) -> TrainConfig:
     """Load and check the YAML config at `path`; `overrides` maps dotted keys to values.
 
@@ -297,20 +318,9 @@ def _check(config: TrainConfig, source: str) -> None:
     if not config.normalize.clip_observation > 0:
         bad("normalize.clip_observation", f"must be in (0, inf), got "
             f"{config.normalize.clip_observation}")
-    if config.policy.activation not in ACTIVATIONS:
-        bad("policy.activation", f"must be one of {', '.join(ACTIVATIONS)}, got "
-            f"{config.policy.activation!r}")
-    if not config.policy.net_arch or not all(
-            isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in config.policy.net_arch):
-        bad("policy.net_arch", f"must be a list of positive integers, got {config.policy.net_arch!r}")
+    _check_policy(config, bad)
     _check_hyperparameters(config, source)
-    import gymnasium as gym
-
-    import msenv  # noqa: F401  (registers the ids)
-
-    if config.env.id not in gym.registry:
-        bad("env.id", f"is not a registered environment id: {config.env.id!r}")
-    _check_env_kwargs(config, source)
+    _check_env(config, source, bad)
 
 
 def _check_env_kwargs(config: TrainConfig, source: str) -> None:
@@ -445,20 +455,9 @@ def load_rllib_config(path, overrides: dict | None = None) -> RllibConfig:
             bad(f"eval.{key}", f"must be an integer in [1, inf), got {getattr(config.eval, key)}")
     if config.eval.freq < 0:
         bad("eval.freq", f"must be an integer in [0, inf), got {config.eval.freq}")
-    if config.policy.activation not in ACTIVATIONS:
-        bad("policy.activation", f"must be one of {', '.join(ACTIVATIONS)}, got "
-            f"{config.policy.activation!r}")
-    if not config.policy.net_arch or not all(
-            isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in config.policy.net_arch):
-        bad("policy.net_arch", f"must be a list of positive integers, got {config.policy.net_arch!r}")
+    _check_policy(config, bad)
     _check_rllib_hyperparameters(config, source)
-    import gymnasium as gym
-
-    import msenv  # noqa: F401  (registers the ids)
-
-    if config.env.id not in gym.registry:
-        bad("env.id", f"is not a registered environment id: {config.env.id!r}")
-    _check_env_kwargs(config, source)
+    _check_env(config, source, bad)
     return config
 
 

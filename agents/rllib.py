@@ -26,8 +26,7 @@ import yaml
 
 from agents.config import (RllibConfig, bundled_names, config_file, load_rllib_config,
                            read_yaml, usage_errors)
-from agents.rollout import first_episodes
-from agents.train import _parse_override, prepare_run_dir
+from agents.train import _parse_override, prepare_run_dir, score
 
 CHECKPOINT = "checkpoint"
 MODULE_PATH = ("learner_group", "learner", "rl_module", "default_policy")
@@ -101,14 +100,7 @@ def evaluate(policy, config: RllibConfig, episodes: int | None = None,
     seed + episodes - 1; per_episode=True adds the lists "returns" and "successes"."""
     episodes = config.eval.episodes if episodes is None else int(episodes)
     seed = config.eval.seed if seed is None else int(seed)
-    returns, success, lengths = first_episodes(policy, range(seed, seed + episodes),
-                                               config.env.id, **config.env.kwargs)
-    result = dict(mean_return=float(returns.mean()), std_return=float(returns.std()),
-                  success_rate=float(success.mean()), episodes=episodes, seed=seed,
-                  mean_length=float(lengths.mean()))
-    if per_episode:
-        result.update(returns=returns.tolist(), successes=success.tolist())
-    return result
+    return score(policy, config, episodes, seed, per_episode)
 
 
 def _iteration_row(result: dict, wall: float) -> dict:

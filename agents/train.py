@@ -50,6 +50,13 @@ def evaluate(model, config: TrainConfig, normalizer=None, episodes: int | None =
         inputs = normalizer.normalize_obs(obs) if normalizer is not None else obs
         return model.predict(inputs, deterministic=True)[0]
 
+    return score(policy, config, episodes, seed, per_episode)
+
+
+def score(policy, config, episodes: int, seed: int, per_episode: bool = False) -> dict:
+    """The evaluation record of a deterministic `policy` (obs -> action) on the first
+    episodes of seeds seed .. seed + episodes - 1 of config.env: msenv-train's and
+    msenv-rllib's eval.json."""
     returns, success, lengths = first_episodes(policy, range(seed, seed + episodes),
                                                config.env.id, **config.env.kwargs)
     result = dict(mean_return=float(returns.mean()), std_return=float(returns.std()),
