@@ -26,7 +26,7 @@ import yaml
 
 from agents.config import (RllibConfig, bundled_names, config_file, load_rllib_config,
                            read_yaml, usage_errors)
-from agents.train import _parse_override, prepare_run_dir, score
+from agents.train import _parse_override, command_line_overrides, prepare_run_dir, score
 
 CHECKPOINT = "checkpoint"
 MODULE_PATH = ("learner_group", "learner", "rl_module", "default_policy")
@@ -217,11 +217,7 @@ def main(argv=None) -> None:
         import ray.rllib  # noqa: F401
     except ImportError:
         parser.error("needs Ray's RLlib: pip install \"msenv[rllib]\"")
-    overrides = dict(args.set)
-    if args.timesteps is not None:
-        overrides["total_timesteps"] = args.timesteps
-    if args.seed is not None:
-        overrides["seed"] = args.seed
+    overrides = command_line_overrides(args)
     with usage_errors(parser.prog):
         path = config_file(args.config, "rllib")
         config = load_rllib_config(path, overrides)

@@ -124,6 +124,17 @@ def _tensorboard(run_dir: Path):
     return str(run_dir / "tb")
 
 
+def command_line_overrides(args) -> dict:
+    """The config overrides of a training command line: each --set KEY=VALUE, then
+    --timesteps and --seed (msenv-train's and msenv-rllib's)."""
+    overrides = dict(args.set)
+    if args.timesteps is not None:
+        overrides["total_timesteps"] = args.timesteps
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    return overrides
+
+
 def prepare_run_dir(run_dir, resume: bool = False, overwrite: bool = False) -> Path:
     """Check `run_dir` for a new run (empty or new; cleared first with overwrite) or a resumed one.
 
@@ -335,11 +346,7 @@ def main(argv=None) -> None:
         parser.error("--resume RUN_DIR takes its run's config, and clears nothing: "
                      "give no CONFIG and no --overwrite with it")
 
-    overrides = dict(args.set)
-    if args.timesteps is not None:
-        overrides["total_timesteps"] = args.timesteps
-    if args.seed is not None:
-        overrides["seed"] = args.seed
+    overrides = command_line_overrides(args)
     with usage_errors(parser.prog):
         if args.resume is not None:
             run_dir = prepare_run_dir(args.resume, resume=True)

@@ -92,14 +92,7 @@ def make_body(body, resolution: int, size: float, actuated=None) -> Body:
                              f"(X, Y, Z) voxel mask of bools: {error}") from None
         if check_integer("resolution", resolution) != 1:
             raise ValueError(f"resolution must be 1 for a voxel-mask body, got {resolution!r}")
-        if actuated is not None:
-            actuated = np.asarray(actuated)
-            if (actuated.shape != mask.shape or actuated.dtype.kind not in "biuf"
-                    or not np.isin(actuated, (0, 1)).all()):
-                raise ValueError(f"actuated must be an (X, Y, Z) bool mask of the body's shape "
-                                 f"{mask.shape}, got shape {actuated.shape} of {actuated.dtype}")
-            if (actuated.astype(bool) & ~mask).any():
-                raise ValueError("actuated must mark only filled cells of the body's voxel mask")
+        # from_voxels checks `actuated` against the mask, naming it.
         return Body.from_voxels(mask, cell_size=check_range("size", size, *CELL_SIZE_RANGE,
                                                              True, True), actuated=actuated)
     check_choice("body", body, BODIES)

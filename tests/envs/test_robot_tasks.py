@@ -173,7 +173,7 @@ def test_a_body_without_muscles_is_named(env_id):
 
 
 @pytest.mark.parametrize("actuated, match", [
-    (np.ones((2, 2, 2), dtype=bool), "actuated must be an \\(X, Y, Z\\) bool mask of the body"),
+    (np.ones((2, 2, 2), dtype=bool), "actuated must be a bool array of the mask's shape"),
     (np.full((3, 1, 1), 0.5), "actuated must be"),
     (np.array([[[True]], [[True]], [[True]]]), "only filled cells"),
 ])
