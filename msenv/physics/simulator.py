@@ -6,6 +6,8 @@ import numpy as np
 
 from msenv.physics import kernels
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
+from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
+from msenv.physics.kernels.stages.contact import bounding_trees as contact_trees
 from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -103,9 +105,20 @@ class Simulator:
         self._edges = np.ascontiguousarray(edges[edge_order], dtype=np.int64)
         self._edge_start = np.searchsorted(edge_owner[edge_order],
                                            np.arange(count + 1)).astype(np.int64)
-        self._members = np.argsort(body.components, kind="stable").astype(np.int64)
-        self._member_start = np.searchsorted(body.components[self._members],
+        # Each component's triangles and edges in the order of their bounding-box trees.
+        rest = body.positions
+        order, self._triangle_nodes, self._triangle_node_start = contact_trees(
+            rest[self._triangles[:, :3]].mean(axis=1), self._triangle_start)
+        self._triangles = np.ascontiguousarray(self._triangles[order])
+        order, self._edge_nodes, self._edge_node_start = contact_trees(
+            rest[self._edges].mean(axis=1), self._edge_start)
+        self._edges = np.ascontiguousarray(self._edges[order])
+        members = np.argsort(body.components, kind="stable").astype(np.int64)
+        self._member_start = np.searchsorted(body.components[members],
                                              np.arange(count + 1)).astype(np.int64)
+        order, self._particle_nodes, self._particle_node_start = contact_trees(
+            rest[members], self._member_start)
+        self._members = np.ascontiguousarray(members[order])
         edges = self._rest[body.spring_types == 0]
         shortest_edge = edges.min() if edges.size else self._rest.min(initial=1.0)
         self._contact_band = 0.5 * shortest_edge  # see kernels/stages/contact.py
@@ -166,11 +179,15 @@ class Simulator:
         topology = (np.ascontiguousarray(self._springs[self._order]),
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
-                    self._members, self._member_start, self._edges, self._edge_start)
+                    self._members, self._member_start, self._edges, self._edge_start,
+                    self._triangle_nodes, self._triangle_node_start, self._edge_nodes,
+                    self._edge_node_start, self._particle_nodes, self._particle_node_start)
         # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
-        boxes = (np.zeros((6 * (count + len(self._triangles) + len(self._edges))
-                           + 4 * len(self._triangles)) * p) if count > 1 else np.zeros((0, 0)))
+        rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
+                                   len(self._triangle_nodes) + len(self._edge_nodes)
+                                   + len(self._particle_nodes))
+        boxes = tuple(np.zeros(r * p) for r in rows) if count > 1 else np.zeros((0, 0))
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
                    self._store_unstable, self._store_time, boxes)
         self._kernel_args = (state, bodies, topology, self._prm, buffers)

@@ -447,36 +447,48 @@ def chunk_implicit(state, bodies, topology, prm, buffers, substeps, b0, b1):
 
 
 _PARALLEL = dict(cache=True, parallel=True, error_model="numpy", _nrt=False)
+# numba hands a parallel loop's tuple arguments to its threads one level deep: the buffers
+# are unpacked before the loop and packed again inside it, as the contact buffer is a tuple.
 
 
 @njit(**_PARALLEL)
 def parallel_euler(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_euler over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
+    work, spr, scratch, contact, unstable, time, boxes = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_euler(state, bodies, topology, prm, buffers, substeps, chunks[c], chunks[c + 1])
+        chunk_euler(state, bodies, topology, prm,
+                    (work, spr, scratch, contact, unstable, time, boxes), substeps, chunks[c],
+                    chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_semi_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_semi_implicit over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
+    work, spr, scratch, contact, unstable, time, boxes = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_semi_implicit(state, bodies, topology, prm, buffers, substeps, chunks[c],
-                            chunks[c + 1])
+        chunk_semi_implicit(state, bodies, topology, prm,
+                            (work, spr, scratch, contact, unstable, time, boxes), substeps,
+                            chunks[c], chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_rk4(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_rk4 over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
+    work, spr, scratch, contact, unstable, time, boxes = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_rk4(state, bodies, topology, prm, buffers, substeps, chunks[c], chunks[c + 1])
+        chunk_rk4(state, bodies, topology, prm,
+                  (work, spr, scratch, contact, unstable, time, boxes), substeps, chunks[c],
+                  chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_implicit over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
+    work, spr, scratch, contact, unstable, time, boxes = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_implicit(state, bodies, topology, prm, buffers, substeps, chunks[c],
-                       chunks[c + 1])
+        chunk_implicit(state, bodies, topology, prm,
+                       (work, spr, scratch, contact, unstable, time, boxes), substeps,
+                       chunks[c], chunks[c + 1])
 
 
 SCHEMES = {

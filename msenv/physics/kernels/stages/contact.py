@@ -48,51 +48,148 @@ rounding; well below margin / cell edge (0.05), so that a face never pushes a pa
 rests on the next face sideways"""
 
 
-@njit(**JIT)
+# The contact buffer: a tuple of flat (rows, P) arrays, each with its own row streams, so that
+# every vectorized loop over envs stores to arrays LLVM knows to be distinct (stores to many
+# rows of one array need run-time overlap checks, too many to vectorize at all).
+LOW_X, LOW_Y, LOW_Z, HIGH_X, HIGH_Y, HIGH_Z = range(6)
+"""boxes: rows 0..K components, K..K + T triangles (their prisms), then E edges"""
+NORMAL_X, NORMAL_Y, NORMAL_Z, INVERSE_AREA = range(6, 10)
+"""the T triangles' frames (triangle_frame)"""
+SPILL = 10
+"""12 arrays of (P,): one candidate's forces on its four particles, before they are added"""
+NUM_ARRAYS = SPILL + 12
+
+
+LEAF = 8
+"""most triangles (or edges) in a leaf of a component's bounding-box tree"""
+
+
+def buffer_rows(components: int, triangles: int, edges: int, nodes: int) -> list[int]:
+    """Rows of each of the contact buffer's NUM_ARRAYS arrays (each row P long): boxes of the
+    components, triangles, edges and tree nodes, then the triangles' frames, then spills."""
+    return [components + triangles + edges + nodes] * 6 + [triangles] * 4 + [1] * 12
+
+
+def bounding_trees(centers: np.ndarray, start: np.ndarray):
+    """Each component's bounding-box tree over its items (triangles or edges), built once
+    from their rest centres and refitted by the kernel every substep (the items move, the
+    tree's shape does not): split at the median along the centres' longest extent down to
+    LEAF items.
+
+    centers: (I, 3); start: (K + 1,) component c's items are start[c]..start[c + 1]. Returns
+    (order, nodes, node_start): the items' order that makes every node's items contiguous,
+    nodes (M, 3) int64 = (first item, last item + 1, the node after its subtree), in depth-
+    first order so that a node's children follow it; component c's are node_start[c]..
+    node_start[c + 1]."""
+    order = np.arange(len(centers))
+    nodes: list[list[int]] = []
+    node_start = [0]
+
+    def split(first: int, last: int) -> None:
+        me = len(nodes)
+        nodes.append([first, last, 0])
+        if last - first > LEAF:
+            items = order[first:last]
+            points = centers[items]
+            axis = int(np.argmax(points.max(axis=0) - points.min(axis=0)))
+            order[first:last] = items[np.argsort(points[:, axis], kind="stable")]
+            middle = (first + last) // 2
+            split(first, middle)
+            split(middle, last)
+        nodes[me][2] = len(nodes)
+
+    for c in range(len(start) - 1):
+        if start[c + 1] > start[c]:
+            split(int(start[c]), int(start[c + 1]))
+        node_start.append(len(nodes))
+    return (order, np.array(nodes, dtype=np.int64).reshape(-1, 3),
+            np.array(node_start, dtype=np.int64))
+
+
+@njit(**DISTINCT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
-    """boxes rows box..box + 5 = (min x, y, z, max x, y, z) over particles members[first:last]."""
+    """Box `box` = (min, max) over particles members[first:last]."""
+    r = row(box, nb, b0)
     for axis in range(3):
-        low = row(box + axis, nb, b0)
-        high = row(box + 3 + axis, nb, b0)
+        low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
         start = row(3 * members[first] + axis, nb, b0)
         for b in range(m):
-            boxes[low + b] = x[start + b]
-            boxes[high + b] = x[start + b]
+            low[r + b] = x[start + b]
+            high[r + b] = x[start + b]
         for k in range(first + 1, last):
-            r = row(3 * members[k] + axis, nb, b0)
+            s = row(3 * members[k] + axis, nb, b0)
             for b in range(m):
-                boxes[low + b] = min(boxes[low + b], x[r + b])
-                boxes[high + b] = max(boxes[high + b], x[r + b])
+                low[r + b] = min(low[r + b], x[s + b])
+                high[r + b] = max(high[r + b], x[s + b])
 
 
-@njit(**JIT)
-def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, margin):
-    """In how many envs the point (rows px, py, pz of x) lies inside box `box` +- margin."""
+@njit(**DISTINCT)
+def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
+    """In how many envs the point (rows px, py, pz of x) lies inside box `box` +- pad."""
     count = 0
-    lx, ly, lz = row(box, nb, b0), row(box + 1, nb, b0), row(box + 2, nb, b0)
-    hx, hy, hz = row(box + 3, nb, b0), row(box + 4, nb, b0), row(box + 5, nb, b0)
+    r = row(box, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for b in range(m):
-        inside = ((x[px + b] >= boxes[lx + b] - margin) & (x[px + b] <= boxes[hx + b] + margin)
-                  & (x[py + b] >= boxes[ly + b] - margin) & (x[py + b] <= boxes[hy + b] + margin)
-                  & (x[pz + b] >= boxes[lz + b] - margin) & (x[pz + b] <= boxes[hz + b] + margin))
+        inside = ((x[px + b] >= lx[r + b] - pad) & (x[px + b] <= hx[r + b] + pad)
+                  & (x[py + b] >= ly[r + b] - pad) & (x[py + b] <= hy[r + b] + pad)
+                  & (x[pz + b] >= lz[r + b] - pad) & (x[pz + b] <= hz[r + b] + pad))
         count += 1 if inside else 0
     return count
 
 
-@njit(**JIT)
+@njit(**DISTINCT)
 def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
     touching = 0
+    r, s = row(first, nb, b0), row(second, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for b in range(m):
-        overlap = True
-        for axis in range(3):
-            low1 = boxes[row(first + axis, nb, b0) + b]
-            high1 = boxes[row(first + 3 + axis, nb, b0) + b]
-            low2 = boxes[row(second + axis, nb, b0) + b]
-            high2 = boxes[row(second + 3 + axis, nb, b0) + b]
-            overlap = overlap & (low1 <= high2 + margin) & (low2 <= high1 + margin)
+        overlap = ((lx[r + b] <= hx[s + b] + margin) & (lx[s + b] <= hx[r + b] + margin)
+                   & (ly[r + b] <= hy[s + b] + margin) & (ly[s + b] <= hy[r + b] + margin)
+                   & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
         touching += 1 if overlap else 0
     return touching == 0
+
+
+@njit(**DISTINCT)
+def _box_union(boxes, box, first, last, nb, b0, m, keep):
+    """Box `box` = the union of boxes first..last - 1, and of itself if `keep`."""
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    r = row(box, nb, b0)
+    for k in range(first, last):
+        s = row(k, nb, b0)
+        if k == first and not keep:
+            for b in range(m):
+                lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
+                hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
+        else:
+            for b in range(m):
+                lx[r + b] = min(lx[r + b], lx[s + b])
+                ly[r + b] = min(ly[r + b], ly[s + b])
+                lz[r + b] = min(lz[r + b], lz[s + b])
+                hx[r + b] = max(hx[r + b], hx[s + b])
+                hy[r + b] = max(hy[r + b], hy[s + b])
+                hz[r + b] = max(hz[r + b], hz[s + b])
+
+
+@njit(**JIT)
+def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
+    """The boxes of a component's tree nodes, children before parents: a leaf's the union of
+    its items' boxes (rows item_box + i), an inner node's the union of its two children's."""
+    for i in range(last_node - 1, first_node - 1, -1):
+        skip = nodes[i, 2]
+        if skip == i + 1:  # a leaf
+            _box_union(boxes, node_box + i, item_box + nodes[i, 0], item_box + nodes[i, 1],
+                       nb, b0, m, False)
+        else:
+            # children i + 1 and nodes[i + 1, 2] (the rows between hold the first's subtree)
+            _box_union(boxes, node_box + i, node_box + i + 1, node_box + i + 2, nb, b0, m,
+                       False)
+            _box_union(boxes, node_box + i, node_box + nodes[i + 1, 2],
+                       node_box + nodes[i + 1, 2] + 1, nb, b0, m, True)
 
 
 @njit(inline="always", **JIT)
@@ -105,6 +202,44 @@ def triangle_frame(q0, q1, q2):
     nz = e1[0] * e2[1] - e1[1] * e2[0]
     inv = 1.0 / np.sqrt(nx * nx + ny * ny + nz * nz)
     return nx * inv, ny * inv, nz * inv, inv
+
+
+@njit(inline="always", **JIT)
+def _prism_span(c0, c1, c2, normal, margin, band, slack):
+    """(low, high) along one axis of _prism_box's box: corners c_i, normal component."""
+    w0 = c0 + TOLERANCE * (2.0 * c0 - c1 - c2)
+    w1 = c1 + TOLERANCE * (2.0 * c1 - c0 - c2)
+    w2 = c2 + TOLERANCE * (2.0 * c2 - c0 - c1)
+    outside, inside = margin * normal, -band * normal
+    return (min(w0, w1, w2) + min(outside, inside) - slack,
+            max(w0, w1, w2) + max(outside, inside) + slack)
+
+
+@njit(**DISTINCT)
+def _prism_box(x, triangle, boxes, box, frame, nb, b0, m, margin, band):
+    """Triangle frame `frame` = its triangle_frame, and box `box` the bounding box of the
+    points that face_projection can find in contact with it: the prism over the triangle
+    widened by TOLERANCE (corners q_i + TOLERANCE (2 q_i - q_j - q_k)), from `band` inside to
+    `margin` outside along its normal. Tight, unlike the corners' box padded all round: a
+    side face's prism leaves out the particles resting on the top face."""
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    r0 = row(3 * triangle[0], nb, b0)
+    r1 = row(3 * triangle[1], nb, b0)
+    r2 = row(3 * triangle[2], nb, b0)
+    fr, r = row(frame, nb, b0), row(box, nb, b0)
+    fx, fy, fz, fa = boxes[NORMAL_X], boxes[NORMAL_Y], boxes[NORMAL_Z], boxes[INVERSE_AREA]
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    slack = 1e-3 * margin  # rounding: the box must hold every point the exact test accepts
+    for b in range(m):
+        q0 = (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b])
+        q1 = (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b])
+        q2 = (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b])
+        nx, ny, nz, inv = triangle_frame(q0, q1, q2)
+        fx[fr + b], fy[fr + b], fz[fr + b], fa[fr + b] = nx, ny, nz, inv
+        lx[r + b], hx[r + b] = _prism_span(q0[0], q1[0], q2[0], nx, margin, band, slack)
+        ly[r + b], hy[r + b] = _prism_span(q0[1], q1[1], q2[1], ny, margin, band, slack)
+        lz[r + b], hz[r + b] = _prism_span(q0[2], q1[2], q2[2], nz, margin, band, slack)
 
 
 @njit(**JIT)
@@ -244,57 +379,153 @@ def edge_law(p0, p1, q0, q1, u0, u1, w0, w1, kc, cc, mu, eps2, margin):
 
 
 @njit(inline="always", **JIT)
-def _add_force(f, r, nb, b, fx, fy, fz):
-    """f's particle at row r (x component) of body b += (fx, fy, fz)."""
-    f[r + b] += fx
-    f[r + uint64(nb) + b] += fy
-    f[r + uint64(2 * nb) + b] += fz
-
-
-@njit(inline="always", **JIT)
 def _point(a, r, nb, b):
     """(x, y, z) of the particle at row r of flat (N, 3, P) array a, body b."""
     return a[r + b], a[r + uint64(nb) + b], a[r + uint64(2 * nb) + b]
 
 
+@njit(inline="always", **JIT)
+def _frame(boxes, fr, b):
+    """Triangle frame (nx, ny, nz, 1 / (2 area)) at row fr, body b."""
+    return (boxes[NORMAL_X][fr + b], boxes[NORMAL_Y][fr + b], boxes[NORMAL_Z][fr + b],
+            boxes[INVERSE_AREA][fr + b])
+
+
+@njit(inline="always", **JIT)
+def _spill(boxes, b0, b, forces):
+    """One env's 12 contact forces into the spill arrays (written out: a tuple index that
+    varies would not vectorize)."""
+    i = b0 + b
+    boxes[SPILL][i], boxes[SPILL + 1][i], boxes[SPILL + 2][i] = forces[0], forces[1], forces[2]
+    boxes[SPILL + 3][i], boxes[SPILL + 4][i], boxes[SPILL + 5][i] = forces[3], forces[4], forces[5]
+    boxes[SPILL + 6][i], boxes[SPILL + 7][i], boxes[SPILL + 8][i] = forces[6], forces[7], forces[8]
+    boxes[SPILL + 9][i], boxes[SPILL + 10][i] = forces[9], forces[10]
+    boxes[SPILL + 11][i] = forces[11]
+
+
+@njit(**DISTINCT)
+def _add_spill(f, boxes, r0, r1, r2, r3, nb, b0, m):
+    """f's particles at rows r0..r3 += the spilled forces, a row at a time (one row stream of
+    f per loop, which vectorizes)."""
+    rows = (r0, r1, r2, r3)
+    for k in range(12):
+        r = rows[k // 3] + uint64((k % 3) * nb)
+        spill = boxes[SPILL + k]
+        for b in range(m):
+            f[r + b] += spill[b0 + b]
+
+
+@njit(**DISTINCT)
+def _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin):
+    """In how many envs the edges at rows rp0-rp1 and rq0-rq1 are in contact."""
+    touching = 0
+    for b in range(m):
+        hit = edge_closest(_point(x, rp0, nb, b), _point(x, rp1, nb, b),
+                           _point(x, rq0, nb, b), _point(x, rq1, nb, b), margin)[4]
+        touching += 1 if hit else 0
+    return touching
+
+
+@njit(**DISTINCT)
+def _edge_forces(x, v, boxes, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, margin):
+    """edge_law's forces on the ends of edges rp0-rp1 and rq0-rq1, in every env, spilled."""
+    for b in range(m):
+        _spill(boxes, b0, b, edge_law(
+            _point(x, rp0, nb, b), _point(x, rp1, nb, b), _point(x, rq0, nb, b),
+            _point(x, rq1, nb, b), _point(v, rp0, nb, b), _point(v, rp1, nb, b),
+            _point(v, rq0, nb, b), _point(v, rq1, nb, b), kc, cc, mu, eps2, margin))
+
+
+@njit(**DISTINCT)
+def _face_forces(x, v, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, margin, band,
+                 second):
+    """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
+    every env; in how many envs they touch. (One pass for both: a candidate that passes its
+    prism's box mostly touches.)"""
+    touching = 0
+    for b in range(m):
+        forces = contact_law(
+            _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
+            _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
+            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(boxes, fr, b), kc, cc, mu, eps2,
+            margin, band, second)
+        _spill(boxes, b0, b, forces)
+        touching += 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
+    return touching
+
+
 @njit(**JIT)
-def _add_edge_contacts(x, v, f, edges, first_a, last_a, first_c, last_c, boxes, edge_box, nb,
-                       b0, m, kc, cc, mu, eps2, margin):
-    """The edge pushes between edges first_a..last_a of one component and first_c..last_c of
-    another, skipping pairs whose boxes (rows edge_box + 6 e) are apart in every env."""
-    for e in range(first_a, last_a):
-        for g in range(first_c, last_c):
-            if _boxes_apart(boxes, edge_box + 6 * e, edge_box + 6 * g, nb, b0, m, margin):
-                continue
-            rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
-            rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
-            touching = 0  # in how many envs: the forces' pass only if in any
-            for b in range(m):
-                hit = edge_closest(_point(x, rp0, nb, b), _point(x, rp1, nb, b),
-                                   _point(x, rq0, nb, b), _point(x, rq1, nb, b), margin)[4]
-                touching += 1 if hit else 0
-            if touching == 0:
-                continue
-            for b in range(m):
-                f0x, f0y, f0z, f1x, f1y, f1z, g0x, g0y, g0z, g1x, g1y, g1z = edge_law(
-                    _point(x, rp0, nb, b), _point(x, rp1, nb, b), _point(x, rq0, nb, b),
-                    _point(x, rq1, nb, b), _point(v, rp0, nb, b), _point(v, rp1, nb, b),
-                    _point(v, rq0, nb, b), _point(v, rq1, nb, b), kc, cc, mu, eps2, margin)
-                _add_force(f, rp0, nb, b, f0x, f0y, f0z)
-                _add_force(f, rp1, nb, b, f1x, f1y, f1z)
-                _add_force(f, rq0, nb, b, g0x, g0y, g0z)
-                _add_force(f, rq1, nb, b, g1x, g1y, g1z)
+def _edge_contacts(x, v, f, edges, first, last, leaf_box, nodes, first_node, last_node,
+                   node_box, boxes, edge_box, nb, b0, m, kc, cc, mu, eps2, margin):
+    """The edge pushes between edges first..last - 1 (a leaf of their component's tree, box
+    leaf_box) and another component's edges, found by walking that component's tree down to
+    the leaves whose boxes come within margin of theirs in some env."""
+    i = first_node
+    while i < last_node:
+        if _boxes_apart(boxes, leaf_box, node_box + i, nb, b0, m, margin):
+            i = nodes[i, 2]
+            continue
+        if nodes[i, 2] == i + 1:
+            for e in range(first, last):
+                if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
+                    continue
+                rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
+                for g in range(nodes[i, 0], nodes[i, 1]):
+                    if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
+                        continue
+                    rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
+                    if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
+                        _edge_forces(x, v, boxes, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu,
+                                     eps2, margin)
+                        _add_spill(f, boxes, rp0, rp1, rq0, rq1, nb, b0, m)
+        i += 1
+
+
+@njit(**JIT)
+def _face_contacts(x, v, f, triangles, members, first, last, leaf_box, nodes, first_node,
+                   last_node, node_box, boxes, base, nb, b0, m, kc, cc, mu, eps2, margin, band):
+    """The pushes between the particles members[first:last] (a leaf of their component's
+    tree, box leaf_box) and another component's triangles, found by walking that component's
+    tree down to the leaves whose boxes meet the particles' in some env."""
+    i = first_node
+    while i < last_node:
+        if _boxes_apart(boxes, leaf_box, node_box + i, nb, b0, m, 0.0):
+            i = nodes[i, 2]  # past its subtree
+            continue
+        if nodes[i, 2] == i + 1:  # a leaf
+            for k in range(first, last):
+                px = row(3 * members[k], nb, b0)
+                py, pz = px + uint64(nb), px + uint64(2 * nb)
+                if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                    continue
+                for t in range(nodes[i, 0], nodes[i, 1]):
+                    if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                        continue
+                    second = triangles[t, 3]
+                    r0 = row(3 * triangles[t, 0], nb, b0)
+                    r1 = row(3 * triangles[t, 1], nb, b0)
+                    r2 = row(3 * triangles[t, 2], nb, b0)
+                    fr = row(t, nb, b0)
+                    if _face_forces(x, v, boxes, px, r0, r1, r2, fr, nb, b0, m, kc, cc, mu,
+                                    eps2, margin, band, second) > 0:
+                        _add_spill(f, boxes, px, r0, r1, r2, nb, b0, m)
+        i += 1  # into its first child, or (a leaf) past it
 
 
 @njit(**DISTINCT)
 def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
-    """f += the contact forces between the components of bodies b0..b1. boxes: flat
-    (6 (K + T + E) + 4 T, P): bounding boxes of the K components, T triangles and E edges and
-    the triangles' frames, recomputed here (a component's triangles and edges only while
-    another component is near)."""
+    """f += the contact forces between the components of bodies b0..b1. boxes: the contact
+    buffer (NUM_ARRAYS flat arrays, see above): bounding boxes of the K components, T
+    triangles, E edges and the trees' nodes, the triangles' frames, all recomputed here (a
+    component's triangles, edges and trees only while another component is near), and the
+    spill arrays."""
     x, v, ext = state
     triangles, triangle_start, members, member_start = (topology[6], topology[7], topology[8],
                                                         topology[9])
+    edges, edge_start = topology[10], topology[11]
+    triangle_nodes, triangle_node_start = topology[12], topology[13]
+    edge_nodes, edge_node_start = topology[14], topology[15]
+    particle_nodes, particle_node_start = topology[16], topology[17]
     num_components = member_start.shape[0] - 1
     if num_components < 2:
         return
@@ -303,114 +534,67 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
     eps2 = prm[FRICTION_V] * prm[FRICTION_V]
     band = prm[CONTACT_BAND]
     margin = prm[CONTACT_MARGIN]
-    # Bounding boxes: components first (6 rows each), then each triangle's, padded by band.
     for c in range(num_components):
-        _bounds(x, members, member_start[c], member_start[c + 1], nb, b0, m, boxes, 6 * c)
-    edges, edge_start = topology[10], topology[11]
-    num_triangles = triangles.shape[0]
-    base = 6 * num_components
-    edge_box = base + 6 * num_triangles
-    frames = edge_box + 6 * edges.shape[0]  # 4 rows a triangle: its normal and 1 / (2 area)
-    n1, n2 = uint64(nb), uint64(2 * nb)
+        _bounds(x, members, member_start[c], member_start[c + 1], nb, b0, m, boxes, c)
+    # Box rows: components, triangles (their prisms), edges, then the nodes of the triangle,
+    # edge and particle trees.
+    base = num_components
+    edge_box = base + triangles.shape[0]
+    triangle_node_box = edge_box + edges.shape[0]
+    edge_node_box = triangle_node_box + triangle_nodes.shape[0]
+    particle_node_box = edge_node_box + edge_nodes.shape[0]
     for c in range(num_components):
         near = False  # another component's box meets this one's in some env of the chunk
         for a in range(num_components):
-            near |= (a != c) and not _boxes_apart(boxes, 6 * a, 6 * c, nb, b0, m, margin)
+            near |= (a != c) and not _boxes_apart(boxes, a, c, nb, b0, m, margin)
         if not near:
             continue
         for t in range(triangle_start[c], triangle_start[c + 1]):
-            _bounds(x, triangles[t], 0, 3, nb, b0, m, boxes, base + 6 * t)  # its corners
-            r0 = row(3 * triangles[t, 0], nb, b0)
-            r1 = row(3 * triangles[t, 1], nb, b0)
-            r2 = row(3 * triangles[t, 2], nb, b0)
-            fr = row(frames + 4 * t, nb, b0)
-            for b in range(m):
-                nx, ny, nz, inv = triangle_frame(
-                    (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b]),
-                    (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b]),
-                    (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b]))
-                boxes[fr + b] = nx
-                boxes[fr + n1 + b] = ny
-                boxes[fr + n2 + b] = nz
-                boxes[fr + 3 * n1 + b] = inv
+            _prism_box(x, triangles[t], boxes, base + t, t, nb, b0, m, margin, band)
         for e in range(edge_start[c], edge_start[c + 1]):
-            _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + 6 * e)
+            _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + e)
+        _refit(triangle_nodes, triangle_node_start[c], triangle_node_start[c + 1],
+               triangle_node_box, base, boxes, nb, b0, m)
+        _refit(edge_nodes, edge_node_start[c], edge_node_start[c + 1], edge_node_box, edge_box,
+               boxes, nb, b0, m)
+        for i in range(particle_node_start[c], particle_node_start[c + 1]):
+            if particle_nodes[i, 2] == i + 1:  # only the leaves' boxes are used
+                _bounds(x, members, particle_nodes[i, 0], particle_nodes[i, 1], nb, b0, m,
+                        boxes, particle_node_box + i)
+    # Each leaf of one component's particle (and edge) tree against the other's triangle (and
+    # edge) tree: the walks cost a leaf, not a particle, each.
     for a in range(num_components):
         for c in range(num_components):
-            if a == c or _boxes_apart(boxes, 6 * a, 6 * c, nb, b0, m, margin):
+            if a == c or _boxes_apart(boxes, a, c, nb, b0, m, margin):
                 continue
             if a < c:  # each pair of components' edges once
-                _add_edge_contacts(x, v, f, edges, edge_start[a], edge_start[a + 1],
-                                   edge_start[c], edge_start[c + 1], boxes, edge_box, nb, b0, m,
-                                   kc, cc, mu, eps2, margin)
-            for k in range(member_start[a], member_start[a + 1]):
-                i = members[k]
-                px = row(3 * i, nb, b0)
-                py, pz = px + uint64(nb), px + uint64(2 * nb)
-                if _inside_count(boxes, 6 * c, px, py, pz, nb, b0, m, x, margin) == 0:
-                    continue
-                for t in range(triangle_start[c], triangle_start[c + 1]):
-                    if _inside_count(boxes, base + 6 * t, px, py, pz, nb, b0, m, x,
-                                     band + margin) == 0:
-                        continue
-                    second = triangles[t, 3]
-                    r0 = row(3 * triangles[t, 0], nb, b0)
-                    r1 = row(3 * triangles[t, 1], nb, b0)
-                    r2 = row(3 * triangles[t, 2], nb, b0)
-                    fr = row(frames + 4 * t, nb, b0)
-                    touching = 0  # in how many envs: the forces' pass only if in any
-                    for b in range(m):
-                        hit = face_projection(
-                            (x[px + b], x[py + b], x[pz + b]),
-                            (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b]),
-                            (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b]),
-                            (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b]),
-                            (boxes[fr + b], boxes[fr + n1 + b], boxes[fr + n2 + b],
-                             boxes[fr + 3 * n1 + b]), margin, band, second)[4]
-                        touching += 1 if hit else 0
-                    if touching == 0:
-                        continue
-                    for b in range(m):
-                        fx, fy, fz, g0x, g0y, g0z, g1x, g1y, g1z, g2x, g2y, g2z = contact_law(
-                            (x[px + b], x[py + b], x[pz + b]),
-                            (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b]),
-                            (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b]),
-                            (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b]),
-                            (v[px + b], v[py + b], v[pz + b]),
-                            (v[r0 + b], v[r0 + n1 + b], v[r0 + n2 + b]),
-                            (v[r1 + b], v[r1 + n1 + b], v[r1 + n2 + b]),
-                            (v[r2 + b], v[r2 + n1 + b], v[r2 + n2 + b]),
-                            (boxes[fr + b], boxes[fr + n1 + b], boxes[fr + n2 + b],
-                             boxes[fr + 3 * n1 + b]),
-                            kc, cc, mu, eps2, margin, band, second)
-                        f[px + b] += fx
-                        f[py + b] += fy
-                        f[pz + b] += fz
-                        f[r0 + b] += g0x
-                        f[r0 + n1 + b] += g0y
-                        f[r0 + n2 + b] += g0z
-                        f[r1 + b] += g1x
-                        f[r1 + n1 + b] += g1y
-                        f[r1 + n2 + b] += g1z
-                        f[r2 + b] += g2x
-                        f[r2 + n1 + b] += g2y
-                        f[r2 + n2 + b] += g2z
+                for i in range(edge_node_start[a], edge_node_start[a + 1]):
+                    if edge_nodes[i, 2] == i + 1:
+                        _edge_contacts(x, v, f, edges, edge_nodes[i, 0], edge_nodes[i, 1],
+                                       edge_node_box + i, edge_nodes, edge_node_start[c],
+                                       edge_node_start[c + 1], edge_node_box, boxes, edge_box,
+                                       nb, b0, m, kc, cc, mu, eps2, margin)
+            for i in range(particle_node_start[a], particle_node_start[a + 1]):
+                if particle_nodes[i, 2] == i + 1:
+                    _face_contacts(x, v, f, triangles, members, particle_nodes[i, 0],
+                                   particle_nodes[i, 1], particle_node_box + i, triangle_nodes,
+                                   triangle_node_start[c], triangle_node_start[c + 1],
+                                   triangle_node_box, boxes, base, nb, b0, m, kc, cc, mu,
+                                   eps2, margin, band)
 
 
 def contact_stage(state, topology, prm, nb, b0, b1, f, boxes):
     """add_contact for a scene of several components, nothing for one body.
 
-    Chosen when the caller compiles, by the type of `boxes`: the Simulator passes a flat
-    (1-D) buffer for a scene and a 2-D empty one for a single body, whose kernels then never
+    Chosen when the caller compiles, by the type of `boxes`: the Simulator passes the tuple of
+    contact arrays for a scene and a 2-D empty array for a single body, whose kernels then never
     compile the contact stage (it is most of a cold first step's compile time)."""
 
 
-@overload(contact_stage, jit_options=JIT)
+@overload(contact_stage, jit_options=DISTINCT)
 def _contact(state, topology, prm, nb, b0, b1, f, boxes):
-    if isinstance(boxes, types.Array) and boxes.ndim == 1:
-        def scene(state, topology, prm, nb, b0, b1, f, boxes):
-            add_contact(state, topology, prm, nb, b0, b1, f, boxes)
-        return scene
+    if isinstance(boxes, types.BaseTuple):
+        return add_contact.py_func  # itself, not a call to it: one compiled level fewer
 
     def single(state, topology, prm, nb, b0, b1, f, boxes):
         pass
