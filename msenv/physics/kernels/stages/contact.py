@@ -20,8 +20,12 @@ and its projection, is cancelled by forces along n on the vertices that sum to z
 own cell, so with `band` (half the shortest cell edge) below the cell size a particle within
 the band is inside that body. Every env holds the same scene: a candidate (a particle against
 a triangle of another component) is evaluated branch-free across the envs of a chunk, after a
-broad phase that skips component pairs, and then particles and triangles, whose bounding boxes
-are apart in every env of the chunk.
+broad phase that skips what is apart in every env of the chunk: pairs of components by their
+boxes, then, through each component's bounding-box trees (over its triangles, edges and
+particles; built once from the rest shape, refitted every substep while another component is
+near), groups of particles against groups of triangles, and each particle against the prism
+of points a triangle can push (its box), so that the work grows with the particles in
+contact, not with the product of the bodies' sizes.
 
 Edges of the outer faces push each other apart too, along the line between their closest
 points, when they come within `margin` (a cube resting crosswise on another's edges has no
