@@ -7,7 +7,9 @@ import numpy as np
 from msenv.physics import kernels
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
-from msenv.physics.kernels.stages.contact import bounding_trees as contact_trees
+from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
+from msenv.physics.kernels.layout import W_FORCE
+from msenv.physics.kernels.stages.contact import contact_function
 from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -106,19 +108,15 @@ class Simulator:
         self._edge_start = np.searchsorted(edge_owner[edge_order],
                                            np.arange(count + 1)).astype(np.int64)
         # Each component's triangles and edges in the order of their bounding-box trees.
-        rest = body.positions
-        order, self._triangle_nodes, self._triangle_node_start = contact_trees(
-            rest[self._triangles[:, :3]].mean(axis=1), self._triangle_start)
-        self._triangles = np.ascontiguousarray(self._triangles[order])
-        order, self._edge_nodes, self._edge_node_start = contact_trees(
-            rest[self._edges].mean(axis=1), self._edge_start)
-        self._edges = np.ascontiguousarray(self._edges[order])
         members = np.argsort(body.components, kind="stable").astype(np.int64)
         self._member_start = np.searchsorted(body.components[members],
                                              np.arange(count + 1)).astype(np.int64)
-        order, self._particle_nodes, self._particle_node_start = contact_trees(
-            rest[members], self._member_start)
-        self._members = np.ascontiguousarray(members[order])
+        orders, self._nodes, self._node_start = contact_trees(
+            body.positions, self._triangles, self._triangle_start, self._edges, self._edge_start,
+            members, self._member_start)
+        self._triangles = np.ascontiguousarray(self._triangles[orders[0]])
+        self._edges = np.ascontiguousarray(self._edges[orders[1]])
+        self._members = np.ascontiguousarray(members[orders[2]])
         edges = self._rest[body.spring_types == 0]
         shortest_edge = edges.min() if edges.size else self._rest.min(initial=1.0)
         self._contact_band = 0.5 * shortest_edge  # see kernels/stages/contact.py
@@ -180,16 +178,16 @@ class Simulator:
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
                     self._members, self._member_start, self._edges, self._edge_start,
-                    self._triangle_nodes, self._triangle_node_start, self._edge_nodes,
-                    self._edge_node_start, self._particle_nodes, self._particle_node_start)
+                    self._nodes, self._node_start)
         # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
-                                   len(self._triangle_nodes) + len(self._edge_nodes)
-                                   + len(self._particle_nodes))
-        boxes = tuple(np.zeros(r * p) for r in rows) if count > 1 else np.zeros((0, 0))
+                                   len(self._nodes))
+        boxes = np.zeros(sum(rows) * p) if count > 1 else np.zeros((0, 0))
+        # The address of the compiled contact stage, a scene's, set by its first step.
+        self._contact_function = np.zeros(1, dtype=np.uint64)
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
-                   self._store_unstable, self._store_time, boxes)
+                   self._store_unstable, self._store_time, boxes, self._contact_function)
         self._kernel_args = (state, bodies, topology, self._prm, buffers)
 
     # ------------------------------------------------------------------- copies and pickles
@@ -504,6 +502,11 @@ class Simulator:
         calls = ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
                  [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
         if self._entry is None:
+            state, _, topology, prm, buffers = self._kernel_args
+            if self._contact_function[0] == 0 and buffers[6].ndim == 1:
+                with kernels.compile_notice():
+                    self._contact_function[0] = contact_function(
+                        state, topology, prm, buffers[0][W_FORCE], buffers[6])
             compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1

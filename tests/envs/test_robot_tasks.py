@@ -34,17 +34,9 @@ def test_stable_baselines3_check_env_passes(env_id):
         sb3_check_env(gym.make(env_id), warn=True)
 
 
-CONTACT_BATCHING = pytest.mark.xfail(strict=True, reason=(
-    "physics: a batch of colliding scenes leaves single runs after a violent contact (seed 12, "
-    "step 101 of these random actions): the contact broad phase culls a pair in the single "
-    "run that the batch evaluates, a box particle inside the band of a robot face that the "
-    "contact has tilted past the robot's bounding box (msenv.physics contact stage); the env "
-    "layer is exact, as the case of 40-step episodes shows"))
-
-
 @pytest.mark.parametrize("env_id, limit", [(env_id, None) for env_id in IDS[:2]]
-                         + [pytest.param("msenv/Carrier-v0", None, marks=CONTACT_BATCHING),
-                            ("msenv/Carrier-v0", 40), ("msenv/Pusher-v0", None)])
+                         + [("msenv/Carrier-v0", None), ("msenv/Carrier-v0", 40),
+                            ("msenv/Pusher-v0", None)])
 def test_vector_env_equals_single_envs_across_autoresets(env_id, limit):
     num_envs, seed = 3, 11
     limit = gym.spec(env_id).max_episode_steps if limit is None else limit

@@ -205,6 +205,28 @@ def test_a_batch_of_colliding_scenes_equals_separate_runs(integrator):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
 
 
+def test_a_threaded_batch_of_colliding_scenes_equals_separate_runs():
+    """B = 256 steps on threads (each calling the separately compiled contact stage) in chunks
+    of envs; envs at a chunk's start, middle and end step as runs of their own."""
+    b = 256
+    offsets = np.random.default_rng(5).uniform(-0.3, 0.3, b)
+    batch = Simulator(stack().body, num_envs=b)
+    start = batch.x.copy()
+    start[:, 8:, 0] += offsets[:, None]
+    batch.x = start
+    picked = [0, 7, 100, 255]
+    singles = [Simulator(stack().body) for _ in picked]
+    for i, sim in zip(picked, singles):
+        sim.x = start[i:i + 1]
+    for _ in range(50):
+        batch.step(20)
+        for sim in singles:
+            sim.step(20)
+    assert batch.x[:, 8:, 1].min() > 0.95  # every top cube landed on its bottom cube
+    for i, sim in zip(picked, singles):
+        np.testing.assert_array_equal(batch.x[i], sim.x[0])
+
+
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_a_batch_env_where_a_pair_does_not_touch_gets_nothing_from_it(integrator):
     """Env 0: a cube resting on another. Env 1: the top cube far above, and one corner of the

@@ -8,7 +8,7 @@ from numba import njit
 from msenv.physics import kernels
 from msenv.physics.kernels import DistinctArrays as _DistinctArrays
 from msenv.physics.kernels import integrators
-from msenv.physics.kernels.stages import base, floor, springs
+from msenv.physics.kernels.stages import base, contact, floor, springs
 
 
 def _add(a, b):
@@ -36,7 +36,8 @@ def test_distinct_arrays_pipeline_marks_array_data_noalias():
 
 def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
     chunks = [chunk for chunk, _ in kernels.SCHEMES.values()]
-    stages = [base.add_base, floor.add_floor, springs.spring_jacobians, floor.floor_jacobian]
+    stages = [base.add_base, floor.add_floor, springs.spring_jacobians, floor.floor_jacobian,
+              contact.add_contact]
     for function in (*chunks, *stages, integrators._explicit_substep, kernels._relative_rows,
                      kernels.centroid):
         assert function._compiler.pipeline_class is _DistinctArrays
@@ -85,3 +86,38 @@ def test_the_stepping_kernels_count_no_references():
     chunk = kernels.SCHEMES["semi-implicit"][0]
     assert "NRT_incref" not in _fresh_llvm(chunk, args)
     assert "NRT_incref" in _fresh_llvm(chunk, args, _nrt=True)  # what the option prevents
+
+
+def _stacked_cubes():
+    from msenv.physics import Body, Simulator
+
+    sim = Simulator(Body.combine(Body.cube(), Body.cube().translated((0.0, 1.04, 0.0))))
+    sim.step()  # compiles the contact stage and gives the kernels its address
+    return sim
+
+
+def test_a_scene_kernel_calls_the_contact_stage_compiled_on_its_own():
+    # Linked into the kernels, contact's code was optimized again at every level that calls
+    # it (substep, chunk, threaded entry): most of a scene's cold compile.
+    sim = _stacked_cubes()
+    chunk = kernels.SCHEMES["semi-implicit"][0]
+    llvm = _fresh_llvm(chunk, (*sim._kernel_args, 1, 0, 1))
+    defined = re.findall(r'^define [^@]*@"?([^"(]+)', llvm, re.MULTILINE)
+    assert any("_explicit_substep" in name for name in defined)  # its callees are linked in
+    assert not any("add_contact" in name or "_face_contacts" in name for name in defined)
+
+
+def test_a_kernel_calling_contact_with_other_types_than_it_was_compiled_for_does_not_compile():
+    import pytest
+    from numba.core.errors import TypingError
+
+    from msenv.physics.kernels.stages.contact import contact_stage
+
+    @njit
+    def call(state, topology, prm, nb, b0, b1, f, boxes, function):
+        contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function)
+
+    state, _, topology, prm, buffers = _stacked_cubes()._kernel_args
+    f = buffers[0][0].astype(np.float32)  # a call at the address with these would be wrong
+    with pytest.raises(TypingError, match="add_contact is not compiled for the kernel's"):
+        call(state, topology, prm, 1, 0, 1, f, buffers[6], buffers[7])

@@ -47,7 +47,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_base(state, bodies, prm, nb, b0, b1, topology[5], f)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
+    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6], buffers[7])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
 
@@ -77,7 +77,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     rows = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
+    contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6], buffers[7])
     for b in range(m):
         scratch[health + b] = 0.0
         scratch[fastest + b] = 0.0
@@ -454,41 +454,45 @@ _PARALLEL = dict(cache=True, parallel=True, error_model="numpy", _nrt=False)
 @njit(**_PARALLEL)
 def parallel_euler(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_euler over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
-    work, spr, scratch, contact, unstable, time, boxes = buffers
+    work, spr, scratch, contact, unstable, time, boxes, function = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_euler(state, bodies, topology, prm,
-                    (work, spr, scratch, contact, unstable, time, boxes), substeps, chunks[c],
-                    chunks[c + 1])
+        chunk_euler(
+            state, bodies, topology, prm,
+            (work, spr, scratch, contact, unstable, time, boxes, function), substeps,
+            chunks[c], chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_semi_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_semi_implicit over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
-    work, spr, scratch, contact, unstable, time, boxes = buffers
+    work, spr, scratch, contact, unstable, time, boxes, function = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_semi_implicit(state, bodies, topology, prm,
-                            (work, spr, scratch, contact, unstable, time, boxes), substeps,
-                            chunks[c], chunks[c + 1])
+        chunk_semi_implicit(
+            state, bodies, topology, prm,
+            (work, spr, scratch, contact, unstable, time, boxes, function), substeps,
+            chunks[c], chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_rk4(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_rk4 over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
-    work, spr, scratch, contact, unstable, time, boxes = buffers
+    work, spr, scratch, contact, unstable, time, boxes, function = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_rk4(state, bodies, topology, prm,
-                  (work, spr, scratch, contact, unstable, time, boxes), substeps, chunks[c],
-                  chunks[c + 1])
+        chunk_rk4(
+            state, bodies, topology, prm,
+            (work, spr, scratch, contact, unstable, time, boxes, function), substeps,
+            chunks[c], chunks[c + 1])
 
 
 @njit(**_PARALLEL)
 def parallel_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
     """chunk_implicit over the body ranges chunks[c]..chunks[c + 1], spread over threads."""
-    work, spr, scratch, contact, unstable, time, boxes = buffers
+    work, spr, scratch, contact, unstable, time, boxes, function = buffers
     for c in prange(chunks.shape[0] - 1):
-        chunk_implicit(state, bodies, topology, prm,
-                       (work, spr, scratch, contact, unstable, time, boxes), substeps,
-                       chunks[c], chunks[c + 1])
+        chunk_implicit(
+            state, bodies, topology, prm,
+            (work, spr, scratch, contact, unstable, time, boxes, function), substeps,
+            chunks[c], chunks[c + 1])
 
 
 SCHEMES = {

@@ -14,8 +14,7 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
                the current rest length (m) of each actuated spring and its inverse
     topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
-                members, member_start, edges, edge_start, triangle_nodes, triangle_node_start,
-                edge_nodes, edge_node_start, particle_nodes, particle_node_start)
+                members, member_start, edges, edge_start, nodes, node_start)
                springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
                rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
                for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1;
@@ -24,14 +23,16 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                component, component c's from triangle_start[c] to triangle_start[c + 1];
                members: (N,) particles component by component, likewise by member_start;
                edges: (E, 2) the outer faces' edges, component by component (edge_start);
-               *_nodes, *_node_start: each component's bounding-box tree over its triangles,
-               edges and particles (contact.bounding_trees), whose order those arrays follow
-    buffers  = (work, spr, scratch, contact, unstable, time, boxes)
+               nodes (M, 3), node_start (3, K + 1): each component's bounding-box trees over
+               its triangles, edges and particles (contact.scene_trees), whose order those
+               arrays follow
+    buffers  = (work, spr, scratch, contact, unstable, time, boxes, contact_function)
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
                floor force record; unstable: (P,) bool; time: (P,) s; boxes: the contact
-               stage's tuple of flat arrays (contact.buffer_rows), or a 2-D empty array for
-               a single body, whose kernels then leave the contact stage out
+               stage's flat buffer (contact.buffer_rows), or a 2-D empty array for a single
+               body, whose kernels then leave the contact stage out; contact_function: (1,)
+               uint64, the compiled contact stage's address (contact.contact_function)
 and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
 number.
 """

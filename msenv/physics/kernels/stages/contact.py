@@ -11,21 +11,22 @@ friction like the floor's:
     F = N n - mu N v_t / sqrt(|v_t|^2 + eps^2),  v_t = v_p - v_q - v_n n;
     f_p += F,  f_i -= w_i F  (w: the projection's barycentric weights).
 
-The push begins `margin` outside the face (5 % of the shortest cell edge), so that a
-particle meeting a face at the tested speeds (up to 10 m/s) never gets inside: a resting
-body floats that far above the one it rests on, less its weight over the stiffness. The total
-force is zero (momentum is conserved) and the normal force acts along the line
-from the contact point to the particle (no torque); friction's couple, between the particle
-and its projection, is cancelled by forces along n on the vertices that sum to zero. Behind a voxel body's outer face lies its
-own cell, so with `band` (half the shortest cell edge) below the cell size a particle within
-the band is inside that body. Every env holds the same scene: a candidate (a particle against
-a triangle of another component) is evaluated branch-free across the envs of a chunk, after a
-broad phase that skips what is apart in every env of the chunk: pairs of components by their
-boxes, then, through each component's bounding-box trees (over its triangles, edges and
-particles; built once from the rest shape, refitted every substep while another component is
-near), groups of particles against groups of triangles, and each particle against the prism
-of points a triangle can push (its box), so that the work grows with the particles in
-contact, not with the product of the bodies' sizes.
+The push begins `margin` outside the face (5 % of the shortest cell edge), so that a particle
+meeting a face at the tested speeds (up to 10 m/s) never gets inside: a resting body floats
+that far above the one it rests on, less its weight over the stiffness. The total force is
+zero (momentum is conserved) and the normal force acts along the line from the contact point
+to the particle (no torque); friction's couple, between the particle and its projection, is
+cancelled by forces along n on the vertices that sum to zero. Behind a voxel body's outer face
+lies its own cell, so with `band` (half the shortest cell edge) below the cell size a particle
+within the band is inside that body. Every env holds the same scene: a candidate (a particle
+against a triangle of another component) is evaluated branch-free across the envs of a chunk,
+after a broad phase that skips what is apart in every env of the chunk: pairs of components by
+their boxes (widened to what their faces and edges can reach, see _widen), then, through each
+component's bounding-box trees (over its triangles, edges and particles; built once from the
+rest shape, refitted every substep while another component is near), groups of particles
+against groups of triangles, and each particle against the prism of points a triangle can push
+(its box), so that the work grows with the particles in contact, not with the product of the
+bodies' sizes.
 
 Edges of the outer faces push each other apart too, along the line between their closest
 points, when they come within `margin` (a cube resting crosswise on another's edges has no
@@ -38,8 +39,11 @@ self-contact of one component.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types, uint64
-from numba.extending import overload
+from llvmlite import ir
+from numba import errors, njit, typeof, types, uint64
+from numba.core import cgutils
+from numba.core.callconv import excinfo_t
+from numba.extending import intrinsic, overload
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
                                           CONTACT_MU, DISTINCT, FRICTION_V, JIT, row)
@@ -52,15 +56,20 @@ rounding; well below margin / cell edge (0.05), so that a face never pushes a pa
 rests on the next face sideways"""
 
 
-# The contact buffer: a tuple of flat (rows, P) arrays, each with its own row streams, so that
-# every vectorized loop over envs stores to arrays LLVM knows to be distinct (stores to many
-# rows of one array need run-time overlap checks, too many to vectorize at all).
+# The contact buffer: NUM_ARRAYS flat (rows, P) arrays (one buffer that contact_arrays cuts
+# up), each with its own row streams, so that every vectorized loop over envs stores to arrays
+# LLVM knows to be distinct (stores to many rows of one array need run-time overlap checks,
+# too many to vectorize at all).
 LOW_X, LOW_Y, LOW_Z, HIGH_X, HIGH_Y, HIGH_Z = range(6)
-"""boxes: rows 0..K components, K..K + T triangles (their prisms), then E edges"""
-NORMAL_X, NORMAL_Y, NORMAL_Z, INVERSE_AREA = range(6, 10)
-"""the T triangles' frames (triangle_frame)"""
+"""boxes: rows 0..K components, K..K + T triangles (their prisms), then E edges, then the
+M tree nodes"""
+FRAMES = 6
+"""then 4 arrays of T rows, the triangles' frames (triangle_frame), indexed by these:"""
+NORMAL_X, NORMAL_Y, NORMAL_Z, INVERSE_AREA = range(4)
 SPILL = 10
-"""12 arrays of (P,): one candidate's forces on its four particles, before they are added"""
+"""then 12 arrays of (P,): one candidate's forces on its four particles, before they are
+added. add_contact hands each helper only the group it uses (boxes, frames or spill): every
+array of a tuple argument is a dozen scalars at each call and in each callee's entry."""
 NUM_ARRAYS = SPILL + 12
 
 
@@ -110,6 +119,24 @@ def bounding_trees(centers: np.ndarray, start: np.ndarray):
             np.array(node_start, dtype=np.int64))
 
 
+def scene_trees(rest, triangles, triangle_start, edges, edge_start, members, member_start):
+    """The bounding-box trees of every component's triangles, edges and particles (members),
+    from the rest positions: (orders, nodes, node_start), orders being the three item orders
+    that the trees need (bounding_trees), nodes all trees' nodes in one (M, 3) array (their
+    skip pointers global), node_start (3, K + 1) the triangle, edge and particle trees'
+    starts, component by component."""
+    orders, parts, starts, offset = [], [], [], 0
+    for centers, start in ((rest[triangles[:, :3]].mean(axis=1), triangle_start),
+                           (rest[edges].mean(axis=1), edge_start), (rest[members], member_start)):
+        order, nodes, node_start = bounding_trees(centers, start)
+        nodes[:, 2] += offset
+        orders.append(order)
+        parts.append(nodes)
+        starts.append(node_start + offset)
+        offset += len(nodes)
+    return orders, np.concatenate(parts), np.array(starts, dtype=np.int64)
+
+
 @njit(**DISTINCT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
     """Box `box` = (min, max) over particles members[first:last]."""
@@ -155,6 +182,29 @@ def _boxes_apart(boxes, first, second, nb, b0, m, margin):
                    & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
         touching += 1 if overlap else 0
     return touching == 0
+
+
+@njit(**DISTINCT)
+def _widen(boxes, box, nb, b0, m, reach):
+    """Box `box` (a component's particles') widened by `reach` (margin, with _prism_box's
+    slack) and twice TOLERANCE times its largest extent (a triangle's corners reach
+    TOLERANCE (2 q_i - q_j - q_k) past it): all that its faces' prisms can push outwards and
+    its edges can touch, unless a face is turned so far (a body crushed inside out) that the
+    band behind it leaves the box (widening by the band too cost a pile of 16 bodies 1.8x its
+    contact time). A pair culled in a single run but evaluated in a batch, because another env
+    of its chunk touches, would step that env unlike its single run."""
+    r = row(box, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for b in range(m):
+        pad = reach + 2.0 * TOLERANCE * max(hx[r + b] - lx[r + b], hy[r + b] - ly[r + b],
+                                            hz[r + b] - lz[r + b])
+        lx[r + b] -= pad
+        ly[r + b] -= pad
+        lz[r + b] -= pad
+        hx[r + b] += pad
+        hy[r + b] += pad
+        hz[r + b] += pad
 
 
 @njit(**DISTINCT)
@@ -220,7 +270,7 @@ def _prism_span(c0, c1, c2, normal, margin, band, slack):
 
 
 @njit(**DISTINCT)
-def _prism_box(x, triangle, boxes, box, frame, nb, b0, m, margin, band):
+def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
     """Triangle frame `frame` = its triangle_frame, and box `box` the bounding box of the
     points that face_projection can find in contact with it: the prism over the triangle
     widened by TOLERANCE (corners q_i + TOLERANCE (2 q_i - q_j - q_k)), from `band` inside to
@@ -231,7 +281,7 @@ def _prism_box(x, triangle, boxes, box, frame, nb, b0, m, margin, band):
     r1 = row(3 * triangle[1], nb, b0)
     r2 = row(3 * triangle[2], nb, b0)
     fr, r = row(frame, nb, b0), row(box, nb, b0)
-    fx, fy, fz, fa = boxes[NORMAL_X], boxes[NORMAL_Y], boxes[NORMAL_Z], boxes[INVERSE_AREA]
+    fx, fy, fz, fa = frames[NORMAL_X], frames[NORMAL_Y], frames[NORMAL_Z], frames[INVERSE_AREA]
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     slack = 1e-3 * margin  # rounding: the box must hold every point the exact test accepts
@@ -389,34 +439,33 @@ def _point(a, r, nb, b):
 
 
 @njit(inline="always", **JIT)
-def _frame(boxes, fr, b):
+def _frame(frames, fr, b):
     """Triangle frame (nx, ny, nz, 1 / (2 area)) at row fr, body b."""
-    return (boxes[NORMAL_X][fr + b], boxes[NORMAL_Y][fr + b], boxes[NORMAL_Z][fr + b],
-            boxes[INVERSE_AREA][fr + b])
+    return (frames[NORMAL_X][fr + b], frames[NORMAL_Y][fr + b], frames[NORMAL_Z][fr + b],
+            frames[INVERSE_AREA][fr + b])
 
 
 @njit(inline="always", **JIT)
-def _spill(boxes, b0, b, forces):
+def _spill(spill, b0, b, forces):
     """One env's 12 contact forces into the spill arrays (written out: a tuple index that
     varies would not vectorize)."""
     i = b0 + b
-    boxes[SPILL][i], boxes[SPILL + 1][i], boxes[SPILL + 2][i] = forces[0], forces[1], forces[2]
-    boxes[SPILL + 3][i], boxes[SPILL + 4][i], boxes[SPILL + 5][i] = forces[3], forces[4], forces[5]
-    boxes[SPILL + 6][i], boxes[SPILL + 7][i], boxes[SPILL + 8][i] = forces[6], forces[7], forces[8]
-    boxes[SPILL + 9][i], boxes[SPILL + 10][i] = forces[9], forces[10]
-    boxes[SPILL + 11][i] = forces[11]
+    spill[0][i], spill[1][i], spill[2][i] = forces[0], forces[1], forces[2]
+    spill[3][i], spill[4][i], spill[5][i] = forces[3], forces[4], forces[5]
+    spill[6][i], spill[7][i], spill[8][i] = forces[6], forces[7], forces[8]
+    spill[9][i], spill[10][i], spill[11][i] = forces[9], forces[10], forces[11]
 
 
 @njit(**DISTINCT)
-def _add_spill(f, boxes, r0, r1, r2, r3, nb, b0, m):
+def _add_spill(f, spill, r0, r1, r2, r3, nb, b0, m):
     """f's particles at rows r0..r3 += the spilled forces, a row at a time (one row stream of
     f per loop, which vectorizes)."""
     rows = (r0, r1, r2, r3)
     for k in range(12):
         r = rows[k // 3] + uint64((k % 3) * nb)
-        spill = boxes[SPILL + k]
+        forces = spill[k]
         for b in range(m):
-            f[r + b] += spill[b0 + b]
+            f[r + b] += forces[b0 + b]
 
 
 @njit(**DISTINCT)
@@ -431,17 +480,17 @@ def _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin):
 
 
 @njit(**DISTINCT)
-def _edge_forces(x, v, boxes, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, margin):
+def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, margin):
     """edge_law's forces on the ends of edges rp0-rp1 and rq0-rq1, in every env, spilled."""
     for b in range(m):
-        _spill(boxes, b0, b, edge_law(
+        _spill(spill, b0, b, edge_law(
             _point(x, rp0, nb, b), _point(x, rp1, nb, b), _point(x, rq0, nb, b),
             _point(x, rq1, nb, b), _point(v, rp0, nb, b), _point(v, rp1, nb, b),
             _point(v, rq0, nb, b), _point(v, rq1, nb, b), kc, cc, mu, eps2, margin))
 
 
 @njit(**DISTINCT)
-def _face_forces(x, v, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, margin, band,
+def _face_forces(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, margin, band,
                  second):
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
     every env; in how many envs they touch. (One pass for both: a candidate that passes its
@@ -451,16 +500,16 @@ def _face_forces(x, v, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, ma
         forces = contact_law(
             _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
             _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
-            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(boxes, fr, b), kc, cc, mu, eps2,
+            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2,
             margin, band, second)
-        _spill(boxes, b0, b, forces)
+        _spill(spill, b0, b, forces)
         touching += 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
     return touching
 
 
 @njit(**JIT)
 def _edge_contacts(x, v, f, edges, first, last, leaf_box, nodes, first_node, last_node,
-                   node_box, boxes, edge_box, nb, b0, m, kc, cc, mu, eps2, margin):
+                   node_box, boxes, spill, edge_box, nb, b0, m, kc, cc, mu, eps2, margin):
     """The edge pushes between edges first..last - 1 (a leaf of their component's tree, box
     leaf_box) and another component's edges, found by walking that component's tree down to
     the leaves whose boxes come within margin of theirs in some env."""
@@ -479,15 +528,16 @@ def _edge_contacts(x, v, f, edges, first, last, leaf_box, nodes, first_node, las
                         continue
                     rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
                     if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
-                        _edge_forces(x, v, boxes, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu,
+                        _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu,
                                      eps2, margin)
-                        _add_spill(f, boxes, rp0, rp1, rq0, rq1, nb, b0, m)
+                        _add_spill(f, spill, rp0, rp1, rq0, rq1, nb, b0, m)
         i += 1
 
 
 @njit(**JIT)
 def _face_contacts(x, v, f, triangles, members, first, last, leaf_box, nodes, first_node,
-                   last_node, node_box, boxes, base, nb, b0, m, kc, cc, mu, eps2, margin, band):
+                   last_node, node_box, boxes, frames, spill, base, nb, b0, m, kc, cc, mu, eps2,
+                   margin, band):
     """The pushes between the particles members[first:last] (a leaf of their component's
     tree, box leaf_box) and another component's triangles, found by walking that component's
     tree down to the leaves whose boxes meet the particles' in some env."""
@@ -510,14 +560,14 @@ def _face_contacts(x, v, f, triangles, members, first, last, leaf_box, nodes, fi
                     r1 = row(3 * triangles[t, 1], nb, b0)
                     r2 = row(3 * triangles[t, 2], nb, b0)
                     fr = row(t, nb, b0)
-                    if _face_forces(x, v, boxes, px, r0, r1, r2, fr, nb, b0, m, kc, cc, mu,
-                                    eps2, margin, band, second) > 0:
-                        _add_spill(f, boxes, px, r0, r1, r2, nb, b0, m)
+                    if _face_forces(x, v, frames, spill, px, r0, r1, r2, fr, nb, b0, m, kc, cc,
+                                    mu, eps2, margin, band, second) > 0:
+                        _add_spill(f, spill, px, r0, r1, r2, nb, b0, m)
         i += 1  # into its first child, or (a leaf) past it
 
 
 @njit(**DISTINCT)
-def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
+def add_contact(state, topology, prm, nb, b0, b1, f, buffer):
     """f += the contact forces between the components of bodies b0..b1. boxes: the contact
     buffer (NUM_ARRAYS flat arrays, see above): bounding boxes of the K components, T
     triangles, E edges and the trees' nodes, the triangles' frames, all recomputed here (a
@@ -527,9 +577,9 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
     triangles, triangle_start, members, member_start = (topology[6], topology[7], topology[8],
                                                         topology[9])
     edges, edge_start = topology[10], topology[11]
-    triangle_nodes, triangle_node_start = topology[12], topology[13]
-    edge_nodes, edge_node_start = topology[14], topology[15]
-    particle_nodes, particle_node_start = topology[16], topology[17]
+    nodes, node_start = topology[12], topology[13]
+    triangle_node_start, edge_node_start, particle_node_start = (node_start[0], node_start[1],
+                                                                 node_start[2])
     num_components = member_start.shape[0] - 1
     if num_components < 2:
         return
@@ -538,68 +588,130 @@ def add_contact(state, topology, prm, nb, b0, b1, f, boxes):
     eps2 = prm[FRICTION_V] * prm[FRICTION_V]
     band = prm[CONTACT_BAND]
     margin = prm[CONTACT_MARGIN]
+    boxes, frames, spill = buffer[:FRAMES], buffer[FRAMES:SPILL], buffer[SPILL:]
     for c in range(num_components):
         _bounds(x, members, member_start[c], member_start[c + 1], nb, b0, m, boxes, c)
+        _widen(boxes, c, nb, b0, m, margin + 1e-3 * margin)
     # Box rows: components, triangles (their prisms), edges, then the nodes of the triangle,
     # edge and particle trees.
     base = num_components
     edge_box = base + triangles.shape[0]
-    triangle_node_box = edge_box + edges.shape[0]
-    edge_node_box = triangle_node_box + triangle_nodes.shape[0]
-    particle_node_box = edge_node_box + edge_nodes.shape[0]
+    node_box = edge_box + edges.shape[0]
     for c in range(num_components):
         near = False  # another component's box meets this one's in some env of the chunk
         for a in range(num_components):
-            near |= (a != c) and not _boxes_apart(boxes, a, c, nb, b0, m, margin)
+            near |= (a != c) and not _boxes_apart(boxes, a, c, nb, b0, m, 0.0)
         if not near:
             continue
         for t in range(triangle_start[c], triangle_start[c + 1]):
-            _prism_box(x, triangles[t], boxes, base + t, t, nb, b0, m, margin, band)
+            _prism_box(x, triangles[t], boxes, base + t, frames, t, nb, b0, m, margin, band)
         for e in range(edge_start[c], edge_start[c + 1]):
             _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + e)
-        _refit(triangle_nodes, triangle_node_start[c], triangle_node_start[c + 1],
-               triangle_node_box, base, boxes, nb, b0, m)
-        _refit(edge_nodes, edge_node_start[c], edge_node_start[c + 1], edge_node_box, edge_box,
-               boxes, nb, b0, m)
+        _refit(nodes, triangle_node_start[c], triangle_node_start[c + 1], node_box, base, boxes,
+               nb, b0, m)
+        _refit(nodes, edge_node_start[c], edge_node_start[c + 1], node_box, edge_box, boxes, nb,
+               b0, m)
         for i in range(particle_node_start[c], particle_node_start[c + 1]):
-            if particle_nodes[i, 2] == i + 1:  # only the leaves' boxes are used
-                _bounds(x, members, particle_nodes[i, 0], particle_nodes[i, 1], nb, b0, m,
-                        boxes, particle_node_box + i)
+            if nodes[i, 2] == i + 1:  # only the leaves' boxes are used
+                _bounds(x, members, nodes[i, 0], nodes[i, 1], nb, b0, m, boxes, node_box + i)
     # Each leaf of one component's particle (and edge) tree against the other's triangle (and
     # edge) tree: the walks cost a leaf, not a particle, each.
     for a in range(num_components):
         for c in range(num_components):
-            if a == c or _boxes_apart(boxes, a, c, nb, b0, m, margin):
+            if a == c or _boxes_apart(boxes, a, c, nb, b0, m, 0.0):
                 continue
             if a < c:  # each pair of components' edges once
                 for i in range(edge_node_start[a], edge_node_start[a + 1]):
-                    if edge_nodes[i, 2] == i + 1:
-                        _edge_contacts(x, v, f, edges, edge_nodes[i, 0], edge_nodes[i, 1],
-                                       edge_node_box + i, edge_nodes, edge_node_start[c],
-                                       edge_node_start[c + 1], edge_node_box, boxes, edge_box,
-                                       nb, b0, m, kc, cc, mu, eps2, margin)
+                    if nodes[i, 2] == i + 1:
+                        _edge_contacts(x, v, f, edges, nodes[i, 0], nodes[i, 1], node_box + i,
+                                       nodes, edge_node_start[c], edge_node_start[c + 1],
+                                       node_box, boxes, spill, edge_box, nb, b0, m, kc, cc, mu,
+                                       eps2, margin)
             for i in range(particle_node_start[a], particle_node_start[a + 1]):
-                if particle_nodes[i, 2] == i + 1:
-                    _face_contacts(x, v, f, triangles, members, particle_nodes[i, 0],
-                                   particle_nodes[i, 1], particle_node_box + i, triangle_nodes,
-                                   triangle_node_start[c], triangle_node_start[c + 1],
-                                   triangle_node_box, boxes, base, nb, b0, m, kc, cc, mu,
-                                   eps2, margin, band)
+                if nodes[i, 2] == i + 1:
+                    _face_contacts(x, v, f, triangles, members, nodes[i, 0], nodes[i, 1],
+                                   node_box + i, nodes, triangle_node_start[c],
+                                   triangle_node_start[c + 1], node_box, boxes, frames, spill,
+                                   base, nb, b0, m, kc, cc, mu, eps2, margin, band)
 
 
-def contact_stage(state, topology, prm, nb, b0, b1, f, boxes):
+def contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function):
     """add_contact for a scene of several components, nothing for one body.
 
-    Chosen when the caller compiles, by the type of `boxes`: the Simulator passes the tuple of
-    contact arrays for a scene and a 2-D empty array for a single body, whose kernels then never
-    compile the contact stage (it is most of a cold first step's compile time)."""
+    Chosen when the caller compiles, by the type of `boxes`: the Simulator passes the flat
+    contact buffer (1-D) for a scene and a 2-D empty array for a single body, whose kernels then never
+    compile the contact stage. A scene's kernels call add_contact through its address,
+    function[0] (contact_function), instead of linking its code into theirs: numba optimizes
+    a function's module again, callees included, at every level that links it, and contact is
+    most of a scene's code."""
 
 
 @overload(contact_stage, jit_options=DISTINCT)
-def _contact(state, topology, prm, nb, b0, b1, f, boxes):
-    if isinstance(boxes, types.BaseTuple):
-        return add_contact.py_func  # itself, not a call to it: one compiled level fewer
+def _contact(state, topology, prm, nb, b0, b1, f, boxes, function):
+    if isinstance(boxes, types.Array) and boxes.ndim == 1:
+        def scene(state, topology, prm, nb, b0, b1, f, boxes, function):
+            _call_add_contact(function[0], state, topology, prm, nb, b0, b1, f,
+                              contact_arrays(boxes, topology, nb))
+        return scene
 
-    def single(state, topology, prm, nb, b0, b1, f, boxes):
+    def single(state, topology, prm, nb, b0, b1, f, boxes, function):
         pass
     return single
+
+
+@njit(inline="always", **JIT)
+def contact_arrays(flat, topology, nb):
+    """The contact buffer's NUM_ARRAYS arrays (buffer_rows), views of the flat one that the
+    Simulator keeps (a tuple of them, in every kernel's arguments, would be some 150 scalars
+    at each call). add_contact takes them as arguments, which DistinctArrays marks distinct."""
+    a = (topology[9].shape[0] - 1 + topology[6].shape[0] + topology[10].shape[0]
+         + topology[12].shape[0]) * nb  # boxes: components, triangles, edges, tree nodes
+    t = 6 * a + topology[6].shape[0] * nb  # the end of the first frame array
+    u = t - topology[6].shape[0] * nb  # its start
+    w = t + 3 * (t - u)  # the end of the frames
+    return (flat[:a], flat[a:2 * a], flat[2 * a:3 * a], flat[3 * a:4 * a], flat[4 * a:5 * a],
+            flat[5 * a:u], flat[u:t], flat[t:2 * t - u], flat[2 * t - u:3 * t - 2 * u],
+            flat[3 * t - 2 * u:w], flat[w:w + nb], flat[w + nb:w + 2 * nb],
+            flat[w + 2 * nb:w + 3 * nb], flat[w + 3 * nb:w + 4 * nb], flat[w + 4 * nb:w + 5 * nb],
+            flat[w + 5 * nb:w + 6 * nb], flat[w + 6 * nb:w + 7 * nb], flat[w + 7 * nb:w + 8 * nb],
+            flat[w + 8 * nb:w + 9 * nb], flat[w + 9 * nb:w + 10 * nb],
+            flat[w + 10 * nb:w + 11 * nb], flat[w + 11 * nb:w + 12 * nb])
+
+
+def contact_function(state, topology, prm, f, boxes) -> int:
+    """The address of add_contact compiled (or loaded from numba's cache) for these arguments'
+    types, as the kernels pass them (nb, b0 and b1 as int64, the flat contact buffer `boxes`
+    split by contact_arrays). An address holds for this
+    process only: the Simulator asks for it again after a copy or an unpickling."""
+    signature = (typeof(state), typeof(topology), typeof(prm), types.int64, types.int64,
+                 types.int64, typeof(f), types.UniTuple(typeof(boxes), NUM_ARRAYS))
+    add_contact.compile(signature)
+    compiled = add_contact.overloads[signature]
+    return compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
+
+
+@intrinsic
+def _call_add_contact(typingctx, address, state, topology, prm, nb, b0, b1, f, boxes):
+    """add_contact(state, ..., boxes), compiled on its own, called at `address`
+    (contact_function's) with numba's calling convention. The caller compiles only if
+    add_contact was compiled for exactly these types (else the call would be wrong): a
+    TypingError names both."""
+    argtys = (state, topology, prm, nb, b0, b1, f, boxes)
+    if argtys not in add_contact.overloads:
+        raise errors.TypingError(f"add_contact is not compiled for the kernel's argument types "
+                                 f"{argtys} (only for {list(add_contact.overloads)}): the "
+                                 f"Simulator compiles it (contact_function) before the kernel")
+
+    def codegen(context, builder, signature, args):
+        call_conv = context.call_conv
+        function_type = call_conv.get_function_type(types.none, argtys)
+        callee = builder.inttoptr(args[0], function_type.as_pointer())
+        result_type = call_conv.get_return_type(types.none).pointee
+        result = cgutils.alloca_once(builder, result_type)
+        builder.store(cgutils.get_null_value(result_type), result)
+        exception = cgutils.alloca_once(builder, ir.PointerType(excinfo_t))
+        packed = call_conv._get_arg_packer(argtys).as_arguments(builder, args[1:])
+        # add_contact raises nothing (no checks, numpy's error model): its status is ok.
+        builder.call(callee, [result, exception, *packed])
+        return context.get_dummy_value()
+    return types.none(address, *argtys), codegen
