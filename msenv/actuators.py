@@ -7,6 +7,8 @@ its default; the env builds the actuator of the chosen mode and only routes acti
     ACTUATORS["stiffness"]   StiffnessActuator(stiffness_range): the three spring constants
     ACTUATORS["force"]       ForceActuator(max_force, per="particle" | "body"): external forces
     ACTUATORS["muscle"]      MuscleActuator(): one muscle per actuated cell (sim.set_actuation)
+    ACTUATORS["driven"]      DrivenActuator(particles, max_speed, control_dt, workspace): the
+                             velocities of pinned (held) particles, a gripper's
 """
 
 from __future__ import annotations
@@ -14,12 +16,15 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics import Body, Simulator
+from msenv.physics.params import check_range
 
-__all__ = ["Actuator", "StiffnessActuator", "ForceActuator", "MuscleActuator", "ACTUATORS",
-           "FORCE_MODES"]
+__all__ = ["Actuator", "StiffnessActuator", "ForceActuator", "MuscleActuator",
+           "DrivenActuator", "ACTUATORS", "FORCE_MODES", "MAX_SPEED_LIMIT"]
 
 FORCE_MODES = ("particle", "body")
 """what a force action drives: every particle on its own (3N) or the whole body (3)"""
+MAX_SPEED_LIMIT = 1e3
+"""largest max_speed of driven particles in m/s"""
 
 
 class Actuator:
@@ -119,5 +124,70 @@ class MuscleActuator(Actuator):
         return None
 
 
-ACTUATORS = {cls.mode: cls for cls in (StiffnessActuator, ForceActuator, MuscleActuator)}
+class DrivenActuator(Actuator):
+    """Driven particles (grippers): 3 actions per held particle, x y z, particle by particle
+    in the order of `particles`, its velocity max_speed * a m/s over the coming env step.
+
+    The held particles must be pinned in the body: a pinned particle ignores every force and
+    integrates x += v dt, so setting its velocity (`sim.v`) before the substeps moves it by
+    exactly v * control_dt over the step, whatever the integrator, and it pulls on its
+    springs as it goes. The workspace keeps them in reach: each velocity component is clipped
+    so that the step ends inside the box `workspace` = (low (3,), high (3,)) m, so a held
+    particle stops at a wall (and never runs off to infinity) rather than being pushed back.
+    Its start must lie inside the box (the task's initial state).
+    """
+
+    mode = "driven"
+
+    def __init__(self, particles, max_speed: float, control_dt: float, workspace):
+        self.particles = np.asarray(particles, dtype=np.int64).reshape(-1)
+        self.max_speed = check_range("max_speed", max_speed, 0.0, MAX_SPEED_LIMIT, False, True)
+        self.control_dt = check_range("control_dt", control_dt, 0.0, np.inf, False)
+        try:
+            low, high = np.asarray(workspace, dtype=np.float64)
+        except (TypeError, ValueError):
+            low = high = np.zeros(0)
+        if low.shape != (3,) or not (np.isfinite(low).all() and np.isfinite(high).all()
+                                     and (low < high).all()):
+            raise ValueError(f"workspace must be a (low, high) pair of finite 3-vectors with "
+                             f"low < high on every axis, got {workspace!r}")
+        self.workspace = (low, high)
+
+    def check(self, body):
+        n = body.num_particles
+        if self.particles.size == 0:
+            raise ValueError("particles must name at least one held particle for "
+                             "action_mode='driven'")
+        if not ((0 <= self.particles) & (self.particles < n)).all():
+            raise ValueError(f"particles must be indices in [0, {n - 1}], got "
+                             f"{self.particles.tolist()}")
+        if np.unique(self.particles).size != self.particles.size:
+            raise ValueError(f"particles must be distinct, got {self.particles.tolist()}")
+        if not body.pinned[self.particles].all():
+            raise ValueError("particles must be pinned in the body (Body.with_pinned) for "
+                             "action_mode='driven': a free particle's velocity is the forces' "
+                             "to set")
+
+    def action_size(self, body):
+        return 3 * self.particles.size
+
+    def velocities(self, sim: Simulator, actions: np.ndarray) -> np.ndarray:
+        """(B, H, 3) velocities in m/s of the held particles for (B, 3H) actions in [-1, 1]:
+        max_speed * a, each component clipped so that the step ends inside the workspace."""
+        held = sim.x[:, self.particles]  # (B, H, 3)
+        low, high = self.workspace
+        wanted = self.max_speed * actions.reshape(sim.num_envs, -1, 3)
+        # A held particle at a wall may only move back in: the bounds then straddle 0.
+        return np.minimum(np.maximum(wanted, (low - held) / self.control_dt),
+                          (high - held) / self.control_dt)
+
+    def apply(self, sim, actions):
+        v = sim.v.copy()
+        v[:, self.particles] = self.velocities(sim, actions)
+        sim.v = v
+        return None
+
+
+ACTUATORS = {cls.mode: cls for cls in (StiffnessActuator, ForceActuator, MuscleActuator,
+                                       DrivenActuator)}
 """action_mode name -> actuator class"""

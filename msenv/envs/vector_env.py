@@ -13,8 +13,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numba import njit
 
-from msenv.actuators import (ACTUATORS, FORCE_MODES, ForceActuator, MuscleActuator,
-                             StiffnessActuator)
+from msenv.actuators import (ACTUATORS, FORCE_MODES, DrivenActuator, ForceActuator,
+                             MuscleActuator, StiffnessActuator)
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.physics.body import CELL_SIZE_RANGE, MAX_RESOLUTION, voxel_mask
 from msenv.physics.params import RANGES, check_integer, check_range
@@ -133,8 +133,8 @@ ENV_ARGUMENTS = {
     "substeps": "substeps per env step, in [1, 1e6]",
     "integrator": '"euler", "semi-implicit", "rk4" or "implicit"',
     "muscle_strength": "reach of a muscle: its springs rest at L0 (1 + strength a), in [0, 0.9]",
-    "action_mode": '"stiffness", "force" or "muscle" (those the task allows); None: the '
-                   'task\'s default',
+    "action_mode": '"stiffness", "force", "muscle" or "driven" (those the task allows); '
+                   'None: the task\'s default',
     "force_mode": '"particle" (3N actions) or "body" (3); None: the task\'s default',
     "max_force": "force per particle and axis of an action of 1, in N; None: 2 m g",
     "stiffness_range": "(low, high) N/m that the stiffness action spans; None: the task's",
@@ -213,7 +213,16 @@ class MassSpringVectorEnv(VectorEnv):
                                stiffness_damping=stiffness_damping, drag=drag, dt=dt,
                                integrator=integrator, muscle_strength=muscle_strength)
         # The task may add bodies of its own (a box to carry): the simulator steps its scene.
-        self.robot = make_body(body, resolution, size, actuated)
+        own = task.own_body()
+        if own is None:
+            self.robot = make_body(body, resolution, size, actuated)
+        elif not (isinstance(body, str) and body == "cube" and resolution == 1 and size == 1.0
+                  and actuated is None):
+            raise ValueError(f"body, resolution, size and actuated must be left at their "
+                             f"defaults: {type(task).__name__} makes its own body (see its "
+                             f"arguments)")
+        else:
+            self.robot = own
         self.body = task.scene(self.robot)
         self.num_envs = num_envs
         self.substeps = substeps
@@ -245,6 +254,8 @@ class MassSpringVectorEnv(VectorEnv):
             self.actuator = ForceActuator(self.max_force, force_mode)
         elif action_mode == "muscle":
             self.actuator = MuscleActuator()
+        elif action_mode == "driven":
+            self.actuator = DrivenActuator(control_dt=self.control_dt, **task.driven(self.body))
         else:  # a mode a task allows but the env cannot build
             raise ValueError(f"action_mode must be one of {', '.join(map(repr, ACTION_MODES))}, "
                              f"got {action_mode!r}")

@@ -41,6 +41,18 @@ class Task:
         self.control_dt = control_dt
         self.action_mode = action_mode
 
+    def own_body(self) -> Body | None:
+        """The body this task makes itself (a rope), used instead of the env's `body`
+        argument, or None: the env's body (every task here but those of their own body)."""
+        return None
+
+    def driven(self, body: Body) -> dict:
+        """Keyword arguments of `msenv.actuators.DrivenActuator` besides control_dt, for
+        action_mode="driven": `particles` (pinned in `body`), `max_speed` (m/s) and
+        `workspace` ((low, high) m). Only a task that allows that mode defines it."""
+        raise ValueError(f"action_mode='driven' needs held particles: {type(self).__name__} "
+                         f"names none")
+
     def scene(self, body: Body) -> Body:
         """The body the simulator steps, given the env's `body`: that body alone here; a task
         with objects of its own returns `Body.combine(body, ...)` with the body first."""
