@@ -191,3 +191,34 @@ def periodic_gait(env_id: str) -> PeriodicGait:
 def jump_pulse() -> JumpPulse:
     """The searched contract-then-extend pulse of Jumper-v0 (JUMP_PULSE)."""
     return JumpPulse(**JUMP_PULSE)
+
+
+# ------------------------------------------------------------------ driven rope
+class RopeReachController:
+    """RopeReach actions (E, 3) from observations (E, D): carry the held end above the target
+    and damp the swing, read through the env's named observation layout.
+
+    The held end's velocity is kp (goal - held) + swing (free end - held end) horizontally, the
+    goal being the target raised by the rope's current hanging length (the held end to free
+    end distance, its stretch included). The second term moves the held end towards the side
+    the free end swings out to, which damps a pendulum: for a pivot driven at velocity
+    c L theta, theta'' = -(g / L) theta - c theta'. kp in 1/s, swing in 1/s; the action is that
+    velocity over max_speed (m/s, RopeReach's default 1), clipped to [-1, 1].
+    """
+
+    def __init__(self, kp: float = 3.0, swing: float = 1.0, max_speed: float = 1.0,
+                 layout: dict | None = None):
+        self.kp, self.swing, self.max_speed = float(kp), float(swing), float(max_speed)
+        self.layout = _layout_of("msenv/RopeReach-v0") if layout is None else layout
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        layout = self.layout
+        positions = obs[:, layout["positions"]].reshape(len(obs), -1, 3)
+        held, free = positions[:, 0], positions[:, -1]  # relative to the centroid: differences
+        target_offset = obs[:, layout["target_offset"]]  # target - free end
+        hanging = np.linalg.norm(held - free, axis=1)
+        goal_offset = free + target_offset - held  # the target relative to the held end
+        goal_offset[:, 1] += hanging
+        velocity = self.kp * goal_offset
+        velocity[:, [0, 2]] += self.swing * (free - held)[:, [0, 2]]
+        return np.clip(velocity / self.max_speed, -1.0, 1.0)

@@ -44,3 +44,9 @@ register(
     vector_entry_point="msenv.envs:make_pusher_vector",
     max_episode_steps=250,
 )
+register(
+    id="msenv/RopeReach-v0",
+    entry_point="msenv.envs:make_rope_reach",
+    vector_entry_point="msenv.envs:make_rope_reach_vector",
+    max_episode_steps=250,
+)

@@ -6,8 +6,9 @@ from msenv.tasks.hold_height import HoldHeight
 from msenv.tasks.jumper import Jumper
 from msenv.tasks.pusher import Pusher
 from msenv.tasks.robot import BoxTask, RobotTask
+from msenv.tasks.rope_reach import RopeReach
 from msenv.tasks.soft_landing import SoftLanding
 from msenv.tasks.walker import Walker
 
 __all__ = ["Task", "RobotTask", "BoxTask", "SoftLanding", "HoldHeight", "Walker", "Jumper",
-           "Carrier", "Pusher"]
+           "Carrier", "Pusher", "RopeReach"]
