@@ -213,15 +213,15 @@ class MassSpringVectorEnv(VectorEnv):
                                stiffness_damping=stiffness_damping, drag=drag, dt=dt,
                                integrator=integrator, muscle_strength=muscle_strength)
         # The task may add bodies of its own (a box to carry): the simulator steps its scene.
+        # Checked for every task, so that a bad value gets its own error even where unused.
+        self.robot = make_body(body, resolution, size, actuated)
         own = task.own_body()
-        if own is None:
-            self.robot = make_body(body, resolution, size, actuated)
-        elif not (isinstance(body, str) and body == "cube" and resolution == 1 and size == 1.0
-                  and actuated is None):
-            raise ValueError(f"body, resolution, size and actuated must be left at their "
-                             f"defaults: {type(task).__name__} makes its own body (see its "
-                             f"arguments)")
-        else:
+        if own is not None:
+            if not (isinstance(body, str) and body == "cube" and resolution == 1 and size == 1.0
+                    and actuated is None):
+                raise ValueError(f"body, resolution, size and actuated must be left at their "
+                                 f"defaults: {type(task).__name__} makes its own body (see "
+                                 f"its arguments)")
             self.robot = own
         self.body = task.scene(self.robot)
         self.num_envs = num_envs

@@ -244,7 +244,7 @@ def test_human_render_mode_shows_frames_headless():
 
 
 @pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight", "Walker", "Jumper", "Carrier",
-                                  "Pusher"])
+                                  "Pusher", "RopeReach"])
 def test_task_docstrings_follow_gymnasiums_format(task):
     import msenv.tasks
 
