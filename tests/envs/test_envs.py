@@ -10,6 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import msenv  # noqa: F401  (registers the ids)
+from tests.envs.vector_checks import assert_vector_equals_singles
 
 IDS = ["msenv/SoftLanding-v0", "msenv/HoldHeight-v0"]
 MODES = ["stiffness", "force"]
@@ -71,25 +72,7 @@ def test_vector_env_equals_single_envs_across_autoresets(env_id, mode):
     singles = [gym.make(env_id, action_mode=mode) for _ in range(num_envs)]
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (steps, num_envs) + singles[0].action_space.shape)
-    obs, _ = vector.reset(seed=seed)
-    for i, env in enumerate(singles):
-        np.testing.assert_allclose(obs[i], env.reset(seed=seed + i)[0], rtol=0, atol=1e-6)
-    ended = np.zeros(num_envs, dtype=bool)
-    episodes = 0
-    for t in range(steps):
-        obs, rewards, terminated, truncated, _ = vector.step(actions[t])
-        for i, env in enumerate(singles):
-            if ended[i]:  # NEXT_STEP: this step reset env i and ignored its action
-                single_obs, _ = env.reset()
-                single = (single_obs, 0.0, False, False)
-            else:
-                single = env.step(actions[t, i])[:4]
-            np.testing.assert_allclose(obs[i], single[0], rtol=0, atol=1e-6)
-            assert rewards[i] == pytest.approx(single[1], abs=1e-9)
-            assert (terminated[i], truncated[i]) == (single[2], single[3])
-        ended = terminated | truncated
-        episodes += ended.sum()
-    assert episodes >= num_envs
+    assert assert_vector_equals_singles(vector, singles, actions, seed) >= num_envs
 
 
 @pytest.mark.parametrize("env_id, mode", CASES)

@@ -14,6 +14,7 @@ from agents.heuristics import RopeReachController, random_policy
 from agents.rollout import first_episodes
 from msenv.actuators import DrivenActuator
 from msenv.physics import Body
+from tests.envs.vector_checks import assert_vector_equals_singles
 
 ENV_ID = "msenv/RopeReach-v0"
 HELD_OUT = range(500, 516)
@@ -41,24 +42,7 @@ def test_vector_env_equals_single_envs_across_autoresets():
     singles = [gym.make(ENV_ID, max_episode_steps=limit) for _ in range(num_envs)]
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (3 * limit, num_envs, 3))
-    obs, _ = vector.reset(seed=seed)
-    for i, env in enumerate(singles):
-        np.testing.assert_allclose(obs[i], env.reset(seed=seed + i)[0], rtol=0, atol=1e-6)
-    ended = np.zeros(num_envs, dtype=bool)
-    episodes = 0
-    for t in range(len(actions)):
-        obs, rewards, terminated, truncated, _ = vector.step(actions[t])
-        for i, env in enumerate(singles):
-            if ended[i]:  # NEXT_STEP: this step reset env i and ignored its action
-                single = (env.reset()[0], 0.0, False, False)
-            else:
-                single = env.step(actions[t, i])[:4]
-            np.testing.assert_allclose(obs[i], single[0], rtol=0, atol=1e-6)
-            assert rewards[i] == pytest.approx(single[1], abs=1e-9)
-            assert (terminated[i], truncated[i]) == (single[2], single[3])
-        ended = terminated | truncated
-        episodes += ended.sum()
-    assert episodes >= 2 * num_envs
+    assert assert_vector_equals_singles(vector, singles, actions, seed) >= 2 * num_envs
 
 
 def test_same_seed_and_actions_give_the_same_trajectory():
