@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from msenv.physics.params import check_integer, check_range
+from msenv.physics.params import PhysicsParams, check_integer, check_range
 
-__all__ = ["SpringType", "Body", "POSITION_LIMIT", "CELL_SIZE_RANGE", "MAX_RESOLUTION"]
+__all__ = ["SpringType", "Body", "Rod", "POSITION_LIMIT", "CELL_SIZE_RANGE", "MAX_RESOLUTION"]
 
 POSITION_LIMIT = 1e9
 """largest |coordinate| in m of a rest position (and of an assigned state, see Simulator): far
@@ -20,9 +20,21 @@ CELL_SIZE_RANGE = (1e-4, 1e4)
 MAX_RESOLUTION = 64
 """largest cube resolution: 64^3 cells, 274,625 particles"""
 MAX_ATTACHED = 4096
+"""most cubes of Body.attached_cubes"""
 MAX_SEGMENTS = 100_000
 """most segments of a rope"""
-"""most cubes of Body.attached_cubes"""
+RADIUS_RANGE = (1e-6, 1e2)
+"""allowed radius of a rope in m"""
+MODULUS_RANGE = (1.0, 1e13)
+"""allowed Young's and shear modulus in Pa: from a gel to past diamond (1.2e12)"""
+DENSITY_RANGE = (1e-3, 1e5)
+"""allowed density of a rope in kg/m^3 (osmium: 22,590)"""
+STRETCH_STIFFNESS_RANGE = (1e-9, 1e13)
+"""allowed stretch stiffness E A of a rope in N"""
+ROD_STIFFNESS_RANGE = (1e-12, 1e9)
+"""allowed bending stiffness E I of a rope in N m^2"""
+MAX_HINGE_STIFFNESS = 1e13
+"""largest bending constant of a rod hinge in N m (E I over twice the shortest segment)"""
 MASS_SCALE_RANGE = (1e-3, 1e3)
 """allowed relative particle mass"""
 
@@ -112,6 +124,12 @@ class Body:
         components: (N,) int, default 0: the component (a body of the scene, see `combine`)
             of each particle, numbered 0..K-1; springs join particles of one component, and
             components collide with each other through their outer faces.
+        rod_hinges: (H, 3) int, default none: consecutive particles (i, j, k) of a rod, each a
+            hinge that resists bending at j (kernels/stages/bending.py); straight at rest.
+        rod_hinge_stiffness: (H,) the bending constant K of each hinge in N m, E I over the
+            sum of its two rest edge lengths: its energy is K |kb|^2, |kb| = 2 tan(phi / 2)
+            for a turning angle phi.
+        rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -125,6 +143,9 @@ class Body:
     pinned: np.ndarray | None = None
     cell_actuators: np.ndarray | None = None
     components: np.ndarray | None = None
+    rod_hinges: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    rod_hinge_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rod: "Rod | None" = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -179,6 +200,11 @@ class Body:
             raise ValueError("components must number the components 0..K-1")
         if springs.size and np.any(components[springs[:, 0]] != components[springs[:, 1]]):
             raise ValueError("springs must join particles of one component")
+        hinges, hinge_stiffness = _rod_hinges(self.rod_hinges, self.rod_hinge_stiffness,
+                                              positions, components)
+        if self.rod is not None and not isinstance(self.rod, Rod):
+            raise ValueError(f"rod must be a msenv.physics.body.Rod or None, got "
+                             f"{type(self.rod).__name__}")
         for name, value in [
             ("components", components.astype(np.int64)),
             ("particle_masses", particle_masses),
@@ -191,6 +217,8 @@ class Body:
             ("faces", faces),
             ("rest_lengths", rest_lengths),
             ("rest_volumes", rest_volumes),
+            ("rod_hinges", hinges),
+            ("rod_hinge_stiffness", hinge_stiffness),
         ]:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -209,6 +237,11 @@ class Body:
     def num_cells(self) -> int:
         """C, the number of hexahedral cells."""
         return self.cells.shape[0]
+
+    @property
+    def num_hinges(self) -> int:
+        """H, the number of rod hinges (bending elements)."""
+        return self.rod_hinges.shape[0]
 
     @property
     def num_components(self) -> int:
@@ -233,7 +266,9 @@ class Body:
         fields = dict(positions=self.positions, springs=self.springs,
                       spring_types=self.spring_types, cells=self.cells, faces=self.faces,
                       particle_masses=self.particle_masses, pinned=self.pinned,
-                      cell_actuators=self.cell_actuators, components=self.components)
+                      cell_actuators=self.cell_actuators, components=self.components,
+                      rod_hinges=self.rod_hinges, rod_hinge_stiffness=self.rod_hinge_stiffness,
+                      rod=self.rod)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -342,7 +377,8 @@ class Body:
         """One scene of several bodies, each a component (or several, if it is a scene
         already): they keep their particles, springs, cells, masses, pins and muscles, and
         collide with each other. Bodies that overlap (a particle strictly inside a cell of
-        another) raise ValueError: place them apart first (`translated`)."""
+        another) raise ValueError: place them apart first (`translated`). Rod hinges are kept;
+        the scene's `rod` is None (each rope's Rod stays with its own Body)."""
         if not bodies or not all(isinstance(b, Body) for b in bodies):
             raise ValueError("combine takes one or more msenv.physics.Body")
         offsets = np.cumsum([0] + [b.num_particles for b in bodies])
@@ -363,7 +399,9 @@ class Body:
             pinned=np.concatenate([b.pinned for b in bodies]),
             cell_actuators=np.concatenate([np.where(b.cell_actuators >= 0, b.cell_actuators + a, -1)
                                            for b, a in zip(bodies, actuator_offsets)]),
-            components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]))
+            components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]),
+            rod_hinges=np.concatenate([b.rod_hinges + o for b, o in zip(bodies, offsets)]),
+            rod_hinge_stiffness=np.concatenate([b.rod_hinge_stiffness for b in bodies]))
 
     @classmethod
     def attached_cubes(cls, count: int, size: float = 1.0, layout: str = "row",
@@ -394,12 +432,25 @@ class Body:
 
     @classmethod
     def rope(cls, length: float = 1.0, segments: int = 50, origin=(0.0, 1.0, 0.0),
-             direction=(1.0, 0.0, 0.0)) -> "Body":
-        """A rope (or a hair) of `length` m: segments + 1 particles in a straight line from
-        `origin` along `direction`, joined by REGULAR springs, its stretch: k_regular = E A /
-        (length / segments) for a rope of Young's modulus E and cross-section A. No cells and
-        no faces; it resists stretch only (a chain), not bending nor twist. Pin an end with
-        `with_pinned([0])`."""
+             direction=(1.0, 0.0, 0.0), *, radius: float | None = None,
+             youngs_modulus: float | None = None, density: float | None = None,
+             stretch_stiffness: float | None = None,
+             bending_stiffness: float | None = None) -> "Body":
+        """A rope, a hair or a rod of `length` m: segments + 1 particles in a straight line
+        from `origin` along `direction`, joined by REGULAR springs (its stretch). No cells and
+        no faces. Pin an end with `with_pinned([0])`; clamp it with `with_pinned([0, 1])`.
+
+        Its mechanics, for a solid round section of `radius` r (m), A = pi r^2,
+        I = pi r^4 / 4: a Young's modulus E (`youngs_modulus`, Pa) gives the stretch
+        stiffness E A (N) and the bending stiffness E I (N m^2); or give them directly as
+        `stretch_stiffness` and `bending_stiffness` (then no radius is needed). A `density`
+        (kg/m^3, with the radius) gives the particles the lumped masses of the rod: a
+        segment's mass rho A l, half of it at each end particle. With a bending stiffness,
+        every interior particle is a hinge (`rod_hinges`) resisting bending by discrete
+        curvature (kernels/stages/bending.py); without one the rope is a chain. The springs
+        take k_regular from PhysicsParams, as every body's do: `body.rod.params(...)` gives
+        PhysicsParams with k_regular = E A / l and mass = rho A l (l = length / segments).
+        """
         length = check_range("length", length, *CELL_SIZE_RANGE, True, True)
         segments = check_integer("segments", segments, high=MAX_SEGMENTS)
         origin = _point("origin", origin)
@@ -410,9 +461,145 @@ class Body:
         if length / segments < CELL_SIZE_RANGE[0]:
             raise ValueError(f"length / segments must be at least {CELL_SIZE_RANGE[0]:g} m, got "
                              f"{length / segments:g}")
+        rod = Rod.from_parameters(length, segments, radius, youngs_modulus, density,
+                                  stretch_stiffness, bending_stiffness)
         positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * (axis / norm)
         springs = np.column_stack([np.arange(segments), np.arange(1, segments + 1)])
-        return cls(positions, springs, np.full(segments, SpringType.REGULAR))
+        masses = None
+        if rod.density is not None:
+            masses = np.ones(segments + 1)
+            masses[[0, -1]] = 0.5
+        hinges = np.zeros((0, 3), dtype=np.int64)
+        if rod.bending_stiffness is not None:
+            hinges = np.arange(segments - 1)[:, None] + np.arange(3)[None]
+        stiffness = np.full(len(hinges), rod.hinge_stiffness or 0.0)
+        return cls(positions, springs, np.full(segments, SpringType.REGULAR),
+                   particle_masses=masses, rod_hinges=hinges, rod_hinge_stiffness=stiffness,
+                   rod=rod)
+
+
+@dataclass(frozen=True)
+class Rod:
+    """A rope's mechanics as `Body.rope` took them (SI units; None where not given).
+
+    length: m; segments: the number of segments; radius: m; youngs_modulus: Pa; density:
+    kg/m^3; stretch_stiffness: E A in N; bending_stiffness: E I in N m^2.
+    """
+
+    length: float
+    segments: int
+    radius: float | None = None
+    youngs_modulus: float | None = None
+    density: float | None = None
+    stretch_stiffness: float | None = None
+    bending_stiffness: float | None = None
+
+    @classmethod
+    def from_parameters(cls, length, segments, radius, youngs_modulus, density,
+                        stretch_stiffness, bending_stiffness) -> "Rod":
+        """The Rod of Body.rope's arguments, each checked (a ValueError names the culprit)."""
+        if radius is None:
+            for name, value in (("youngs_modulus", youngs_modulus), ("density", density)):
+                if value is not None:
+                    raise ValueError(f"{name} needs a radius (the cross-section it acts on)")
+        else:
+            radius = check_range("radius", radius, *RADIUS_RANGE, True, True)
+        if youngs_modulus is not None:
+            youngs_modulus = check_range("youngs_modulus", youngs_modulus, *MODULUS_RANGE,
+                                         True, True)
+            for name, value in (("stretch_stiffness", stretch_stiffness),
+                                ("bending_stiffness", bending_stiffness)):
+                if value is not None:
+                    raise ValueError(f"give youngs_modulus (with radius) or {name}, not both")
+            area = np.pi * radius ** 2
+            stretch_stiffness = _derived("stretch_stiffness", "E pi r^2",
+                                         youngs_modulus * area, STRETCH_STIFFNESS_RANGE)
+            bending_stiffness = _derived("bending_stiffness", "E pi r^4 / 4",
+                                         youngs_modulus * area * radius ** 2 / 4,
+                                         ROD_STIFFNESS_RANGE)
+        else:
+            if stretch_stiffness is not None:
+                stretch_stiffness = check_range("stretch_stiffness", stretch_stiffness,
+                                                *STRETCH_STIFFNESS_RANGE, True, True)
+            if bending_stiffness is not None:
+                bending_stiffness = check_range("bending_stiffness", bending_stiffness,
+                                                *ROD_STIFFNESS_RANGE, True, True)
+        if density is not None:
+            density = check_range("density", density, *DENSITY_RANGE, True, True)
+        return cls(length, segments, radius, youngs_modulus, density, stretch_stiffness,
+                   bending_stiffness)
+
+    @property
+    def segment_length(self) -> float:
+        """l = length / segments, in m."""
+        return self.length / self.segments
+
+    @property
+    def spring_constant(self) -> float | None:
+        """k_regular = E A / l of the stretch springs in N/m (None without E A)."""
+        if self.stretch_stiffness is None:
+            return None
+        return self.stretch_stiffness / self.segment_length
+
+    @property
+    def segment_mass(self) -> float | None:
+        """rho A l, the mass of one segment in kg (None without density): PhysicsParams'
+        mass for the rope's lumped particle masses (1 inside, 1/2 at the ends)."""
+        if self.density is None:
+            return None
+        return self.density * np.pi * self.radius ** 2 * self.segment_length
+
+    @property
+    def hinge_stiffness(self) -> float | None:
+        """K = E I / (2 l) in N m, the bending constant of an interior hinge (None without
+        E I)."""
+        if self.bending_stiffness is None:
+            return None
+        return self.bending_stiffness / (2.0 * self.segment_length)
+
+    def params(self, **changes) -> PhysicsParams:
+        """PhysicsParams with k_regular = E A / l and mass = rho A l where this rod has them,
+        then `changes` (any PhysicsParams field)."""
+        values = {}
+        if self.spring_constant is not None:
+            values["k_regular"] = self.spring_constant
+        if self.segment_mass is not None:
+            values["mass"] = self.segment_mass
+        return PhysicsParams(**{**values, **changes})
+
+
+def _derived(name: str, formula: str, value: float, allowed: tuple[float, float]) -> float:
+    """A stiffness derived from a modulus and a radius, or a ValueError naming it."""
+    if not allowed[0] <= value <= allowed[1]:
+        raise ValueError(f"{name} = {formula} = {value:g} must be in [{allowed[0]:g}, "
+                         f"{allowed[1]:g}]: change youngs_modulus or radius")
+    return float(value)
+
+
+def _rod_hinges(hinges, stiffness, positions: np.ndarray, components: np.ndarray):
+    """The (H, 3) rod hinges and their (H,) bending constants, checked, or a ValueError."""
+    n = positions.shape[0]
+    hinges = _index_array("rod_hinges", hinges, 3, n)
+    array = np.asarray(stiffness)
+    if array.dtype.kind not in "fiu" or array.reshape(-1).shape != (len(hinges),):
+        raise ValueError(f"rod_hinge_stiffness must be ({len(hinges)},) real numbers, one per "
+                         f"hinge, got {array.shape} of {array.dtype}")
+    array = array.reshape(-1).astype(np.float64)
+    if not ((array >= 0.0) & (array <= MAX_HINGE_STIFFNESS)).all():
+        raise ValueError(f"rod_hinge_stiffness must be in [0, {MAX_HINGE_STIFFNESS:g}] N m")
+    if len(hinges):
+        a = positions[hinges[:, 1]] - positions[hinges[:, 0]]
+        b = positions[hinges[:, 2]] - positions[hinges[:, 1]]
+        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        if not ((la > 0) & (lb > 0)).all():
+            raise ValueError("rod_hinges must join particles at different positions")
+        bent = np.linalg.norm(np.cross(a, b), axis=1) > 1e-9 * la * lb
+        if (bent | (np.einsum("hj,hj->h", a, b) <= 0)).any():
+            raise ValueError("rod_hinges must be straight at rest (the bending law has no rest "
+                             "curvature)")
+        if (components[hinges] != components[hinges[:, :1]]).any():
+            raise ValueError("rod_hinges must join particles of one component")
+    return hinges, array
 
 
 def _overlap(body: Body, other: Body) -> bool:

@@ -163,10 +163,16 @@ class Simulator:
         bodies = (self._store_mass.reshape(-1), self._store_inv_mass.reshape(-1),
                   self._store_k.reshape(-1), self._store_muscle_rest.reshape(-1),
                   self._store_muscle_inv_rest.reshape(-1))
+        # A body with rod hinges gets their (H,) bending constants; one without, a 2-D empty
+        # array, by whose type its kernels leave the bending stage out (stages/bending.py).
+        self._hinges = np.ascontiguousarray(body.rod_hinges, dtype=np.int64)
+        hinge_stiffness = (np.ascontiguousarray(body.rod_hinge_stiffness) if body.num_hinges
+                           else np.zeros((0, 0)))
         topology = (np.ascontiguousarray(self._springs[self._order]),
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
-                    self._members, self._member_start, self._edges, self._edge_start)
+                    self._members, self._member_start, self._edges, self._edge_start,
+                    self._hinges, hinge_stiffness)
         # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         boxes = (np.zeros((6 * (count + len(self._triangles) + len(self._edges))
@@ -570,7 +576,8 @@ class Simulator:
         return 0.5 * np.einsum("icb,icb,ib->b", self._v, self._v, self._mass)
 
     def potential_energy(self) -> np.ndarray:
-        """(B,) gravitational + spring + floor penalty potential energy in J (zero at y = 0)."""
+        """(B,) gravitational + spring + floor penalty + bending potential energy in J (zero
+        at y = 0)."""
         params = self._params
         gravitational = params.gravity * (self._mass * self._x[:, 1, :]).sum(axis=0)
         stretch = self.spring_lengths() - self.rest_lengths()  # (B, S)
@@ -578,10 +585,24 @@ class Simulator:
         elastic = 0.5 * (k_per_spring * stretch * stretch).sum(axis=1)
         depth = np.maximum(-self._x[:, 1, :], 0.0)
         floor = 0.5 * params.floor_stiffness * (depth * depth).sum(axis=0)
-        return gravitational + elastic + floor
+        return gravitational + elastic + floor + self.bending_energy()
+
+    def bending_energy(self) -> np.ndarray:
+        """(B,) the rod hinges' bending energy in J: K |kb|^2 = 4 K (|a| |b| - a.b) /
+        (|a| |b| + a.b) per hinge (kernels/stages/bending.py); 0 for a body without."""
+        if not self.body.num_hinges:
+            return np.zeros(self.num_envs)
+        i, j, k = self._hinges.T
+        a = self._x[j] - self._x[i]  # (H, 3, B)
+        b = self._x[k] - self._x[j]
+        lengths = np.sqrt((a * a).sum(axis=1) * (b * b).sum(axis=1))
+        dot = (a * b).sum(axis=1)
+        stiffness = self.body.rod_hinge_stiffness[:, None]
+        return (4.0 * stiffness * (lengths - dot) / (lengths + dot)).sum(axis=0)
 
     def energy(self) -> np.ndarray:
-        """(B,) total mechanical energy in J: kinetic + gravitational + spring + floor."""
+        """(B,) total mechanical energy in J: kinetic + gravitational + spring + floor +
+        bending."""
         return self.kinetic_energy() + self.potential_energy()
 
 

@@ -7,7 +7,9 @@ calls their laws inside one particle pass, RK4's four evaluations and the implic
 stage module and one line in `forces` (and in `_explicit_substep`'s passes, for the fused
 path), not a change to each integrator. Contact enters the implicit solve explicitly (its
 force at the substep's start, no Jacobian): its stiffness is the floor's, well inside the
-explicit limit at the default time step.
+explicit limit at the default time step. Rod bending enters it with its Gauss-Newton
+stiffness (stages/bending.py): a finely divided rod's bending modes are fast (w ~ 1 / l^2), and
+an explicit bending force would bring back the step limit the implicit scheme is for.
 
 A loop over particles whose inner loop writes several rows of one array (x, y, z of f, say)
 reads the particle numbers from an array, `particles` (0..N-1), instead of counting them. LLVM
@@ -30,6 +32,7 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
                                           W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
                                           W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
 from msenv.physics.kernels.stages.base import add_base, base_force
+from msenv.physics.kernels.stages.bending import bending_operator, bending_stage
 from msenv.physics.kernels.stages.contact import contact_stage
 from msenv.physics.kernels.stages.floor import (add_floor, apply_floor, contact_rows,
                                                 floor_jacobian, floor_normal,
@@ -47,6 +50,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_base(state, bodies, prm, nb, b0, b1, topology[5], f)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
+    bending_stage(state, topology[12], topology[13], prm, nb, b0, b1, f)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
@@ -77,6 +81,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     rows = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
+    bending_stage(state, topology[12], topology[13], prm, nb, b0, b1, f)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     for b in range(m):
         scratch[health + b] = 0.0
@@ -183,9 +188,10 @@ def _rk4_substep(state, bodies, topology, prm, b0, b1, buffers):
 
 
 @njit(**JIT)
-def _system_operator(p, out, bodies, topology, prm, h, nb, b0, b1, buffers):
+def _system_operator(p, out, x, bodies, topology, prm, h, nb, b0, b1, buffers):
     """out = S A p, A = M + h (drag + D + floor damping and friction) + h^2 (K + floor
-    stiffness), S zeroing the rows of pinned particles (their dv is 0: a filtered solve)."""
+    stiffness), K and D including the rods' bending (linearized at x), S zeroing the rows of
+    pinned particles (their dv is 0: a filtered solve)."""
     mass, k = bodies[0], bodies[2]
     springs, types, particles = topology[0], topology[1], topology[5]
     work, spr = buffers[0], buffers[1]
@@ -210,6 +216,8 @@ def _system_operator(p, out, bodies, topology, prm, h, nb, b0, b1, buffers):
             out[rz + b] = (diagonal + hb * jacobian[rz + b]) * p[rz + b]
     spring_operator(p, out, k, springs, types, spr, prm[DAMPING], prm[STIFFNESS_DAMPING], h, nb,
                     b0, b1, 1.0)
+    bending_operator(x, p, out, topology[12], topology[13], h, prm[STIFFNESS_DAMPING],
+                     1.0, nb, b0, b1)
     _filter(out, topology, nb, b0, b1)
 
 
@@ -285,8 +293,9 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
         ry = row(3 * i + 1, nb, b0)
         for b in range(m):
             res[ry + b] -= h[o + b] * h[o + b] * kf * jacobian[ry + b] * v[ry + b]
-    # The spring operator with kd = 0 applies h^2 K alone.
+    # The spring and bending operators with no damping apply h^2 K alone.
     spring_operator(v, res, k, springs, types, spr, 0.0, 0.0, h, nb, b0, b1, -1.0)
+    bending_operator(x, v, res, topology[12], topology[13], h, 0.0, -1.0, nb, b0, b1)
     _filter(res, topology, nb, b0, b1)
 
     for r in range(rows):
@@ -305,7 +314,8 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
             remaining += 1 - int(converged[o + b])
         if remaining == 0:
             break
-        _system_operator(direction, a_direction, bodies, topology, prm, h, nb, b0, b1, buffers)
+        _system_operator(direction, a_direction, x, bodies, topology, prm, h, nb, b0, b1,
+                         buffers)
         _dot(direction, a_direction, pap, nb, b0, b1)
         for b in range(m):
             # A converged body takes no further step, so it ends where it would alone.
