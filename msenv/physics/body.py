@@ -32,7 +32,7 @@ DENSITY_RANGE = (1e-3, 1e5)
 STRETCH_STIFFNESS_RANGE = (1e-9, 1e13)
 """allowed stretch stiffness E A of a rope in N"""
 ROD_STIFFNESS_RANGE = (1e-12, 1e9)
-"""allowed bending stiffness E I of a rope in N m^2"""
+"""allowed bending (E I) and twisting (G J) stiffness of a rope in N m^2"""
 MAX_HINGE_STIFFNESS = 1e13
 """largest bending constant of a rod hinge in N m (E I over twice the shortest segment)"""
 MASS_SCALE_RANGE = (1e-3, 1e3)
@@ -129,6 +129,12 @@ class Body:
         rod_hinge_stiffness: (H,) the bending constant K of each hinge in N m, E I over the
             sum of its two rest edge lengths: its energy is K |kb|^2, |kb| = 2 tan(phi / 2)
             for a turning angle phi.
+        dihedral_elements: (D, 6) int, default none: particles (e0, ..., e5) of elements that
+            resist the dihedral angle of the points x[e0], (x[e1] + x[e2]) / 2,
+            (x[e3] + x[e4]) / 2, x[e5] (kernels/stages/dihedral.py; a rope's twist); zero at
+            rest.
+        dihedral_stiffness: (D,) the constant K of each element in N m (J per rad^2): its
+            energy is K phi^2.
         rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
 
     The rest length of every spring is the distance between its particles here.
@@ -145,6 +151,9 @@ class Body:
     components: np.ndarray | None = None
     rod_hinges: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
     rod_hinge_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    dihedral_elements: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 6), dtype=np.int64))
+    dihedral_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rod: "Rod | None" = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
@@ -202,6 +211,8 @@ class Body:
             raise ValueError("springs must join particles of one component")
         hinges, hinge_stiffness = _rod_hinges(self.rod_hinges, self.rod_hinge_stiffness,
                                               positions, components)
+        dihedrals, dihedral_stiffness = _dihedrals(self.dihedral_elements,
+                                                   self.dihedral_stiffness, positions, components)
         if self.rod is not None and not isinstance(self.rod, Rod):
             raise ValueError(f"rod must be a msenv.physics.body.Rod or None, got "
                              f"{type(self.rod).__name__}")
@@ -219,6 +230,8 @@ class Body:
             ("rest_volumes", rest_volumes),
             ("rod_hinges", hinges),
             ("rod_hinge_stiffness", hinge_stiffness),
+            ("dihedral_elements", dihedrals),
+            ("dihedral_stiffness", dihedral_stiffness),
         ]:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -242,6 +255,11 @@ class Body:
     def num_hinges(self) -> int:
         """H, the number of rod hinges (bending elements)."""
         return self.rod_hinges.shape[0]
+
+    @property
+    def num_dihedrals(self) -> int:
+        """D, the number of dihedral elements (a rope's twist elements)."""
+        return self.dihedral_elements.shape[0]
 
     @property
     def num_components(self) -> int:
@@ -268,7 +286,8 @@ class Body:
                       particle_masses=self.particle_masses, pinned=self.pinned,
                       cell_actuators=self.cell_actuators, components=self.components,
                       rod_hinges=self.rod_hinges, rod_hinge_stiffness=self.rod_hinge_stiffness,
-                      rod=self.rod)
+                      dihedral_elements=self.dihedral_elements,
+                      dihedral_stiffness=self.dihedral_stiffness, rod=self.rod)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -377,8 +396,9 @@ class Body:
         """One scene of several bodies, each a component (or several, if it is a scene
         already): they keep their particles, springs, cells, masses, pins and muscles, and
         collide with each other. Bodies that overlap (a particle strictly inside a cell of
-        another) raise ValueError: place them apart first (`translated`). Rod hinges are kept;
-        the scene's `rod` is None (each rope's Rod stays with its own Body)."""
+        another) raise ValueError: place them apart first (`translated`). Rod hinges and
+        dihedral elements are kept; the scene's `rod` is None (each rope's Rod stays with its
+        own Body)."""
         if not bodies or not all(isinstance(b, Body) for b in bodies):
             raise ValueError("combine takes one or more msenv.physics.Body")
         offsets = np.cumsum([0] + [b.num_particles for b in bodies])
@@ -401,7 +421,10 @@ class Body:
                                            for b, a in zip(bodies, actuator_offsets)]),
             components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]),
             rod_hinges=np.concatenate([b.rod_hinges + o for b, o in zip(bodies, offsets)]),
-            rod_hinge_stiffness=np.concatenate([b.rod_hinge_stiffness for b in bodies]))
+            rod_hinge_stiffness=np.concatenate([b.rod_hinge_stiffness for b in bodies]),
+            dihedral_elements=np.concatenate([b.dihedral_elements + o
+                                              for b, o in zip(bodies, offsets)]),
+            dihedral_stiffness=np.concatenate([b.dihedral_stiffness for b in bodies]))
 
     @classmethod
     def attached_cubes(cls, count: int, size: float = 1.0, layout: str = "row",
@@ -434,22 +457,41 @@ class Body:
     def rope(cls, length: float = 1.0, segments: int = 50, origin=(0.0, 1.0, 0.0),
              direction=(1.0, 0.0, 0.0), *, radius: float | None = None,
              youngs_modulus: float | None = None, density: float | None = None,
-             stretch_stiffness: float | None = None,
-             bending_stiffness: float | None = None) -> "Body":
+             shear_modulus: float | None = None, stretch_stiffness: float | None = None,
+             bending_stiffness: float | None = None,
+             twisting_stiffness: float | None = None) -> "Body":
         """A rope, a hair or a rod of `length` m: segments + 1 particles in a straight line
         from `origin` along `direction`, joined by REGULAR springs (its stretch). No cells and
         no faces. Pin an end with `with_pinned([0])`; clamp it with `with_pinned([0, 1])`.
 
         Its mechanics, for a solid round section of `radius` r (m), A = pi r^2,
-        I = pi r^4 / 4: a Young's modulus E (`youngs_modulus`, Pa) gives the stretch
-        stiffness E A (N) and the bending stiffness E I (N m^2); or give them directly as
-        `stretch_stiffness` and `bending_stiffness` (then no radius is needed). A `density`
+        I = pi r^4 / 4, J = pi r^4 / 2: a Young's modulus E (`youngs_modulus`, Pa) gives the
+        stretch stiffness E A (N) and the bending stiffness E I (N m^2), a shear modulus G
+        (`shear_modulus`, Pa) the twisting stiffness G J (N m^2); or give them directly as
+        `stretch_stiffness`, `bending_stiffness`, `twisting_stiffness` (then no radius is
+        needed). A `density`
         (kg/m^3, with the radius) gives the particles the lumped masses of the rod: a
         segment's mass rho A l, half of it at each end particle. With a bending stiffness,
         every interior particle is a hinge (`rod_hinges`) resisting bending by discrete
         curvature (kernels/stages/bending.py); without one the rope is a chain. The springs
         take k_regular from PhysicsParams, as every body's do: `body.rod.params(...)` gives
         PhysicsParams with k_regular = E A / l and mass = rho A l (l = length / segments).
+
+        With a twisting stiffness each segment e also gets a pair of ghost particles
+        (`rod.ghosts[e]`, after the segments + 1 of `rod.centerline`) l / 2 off its midpoint
+        on opposite sides, square to the rope (along direction x y, or x x for a vertical
+        rope), held by REGULAR springs to the segment's ends and to each other: the tips of
+        the segment's material frame's director (Umetani et al. 2014) and its opposite; the
+        pair keeps the centre of mass on the axis (one ghost would let gravity twist a level
+        rope). Each interior particle is then the axis of two twist elements
+        (`dihedral_elements`, the first D / 2 of the first ghosts, then of the second ones,
+        K = G J / (4 l) each, kernels/stages/dihedral.py): each ghost's turn about its
+        segment is resisted, and the two together give G J / 2 tau^2 of twist over the
+        Voronoi length. A segment's mass is then split: a
+        quarter to each ghost and to each end, so that the rope's weight and translational
+        inertia stay rho A l a segment; its twisting inertia is m l^2 / 8 against a solid
+        section's m r^2 / 2 (twist waves run slower by l / (2 r); the static twist is
+        exact).
         """
         length = check_range("length", length, *CELL_SIZE_RANGE, True, True)
         segments = check_integer("segments", segments, high=MAX_SEGMENTS)
@@ -461,9 +503,11 @@ class Body:
         if length / segments < CELL_SIZE_RANGE[0]:
             raise ValueError(f"length / segments must be at least {CELL_SIZE_RANGE[0]:g} m, got "
                              f"{length / segments:g}")
-        rod = Rod.from_parameters(length, segments, radius, youngs_modulus, density,
-                                  stretch_stiffness, bending_stiffness)
-        positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * (axis / norm)
+        rod = Rod.from_parameters(length, segments, radius, youngs_modulus, shear_modulus,
+                                  density, stretch_stiffness, bending_stiffness,
+                                  twisting_stiffness)
+        unit = axis / norm
+        positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * unit
         springs = np.column_stack([np.arange(segments), np.arange(1, segments + 1)])
         masses = None
         if rod.density is not None:
@@ -472,9 +516,32 @@ class Body:
         hinges = np.zeros((0, 3), dtype=np.int64)
         if rod.bending_stiffness is not None:
             hinges = np.arange(segments - 1)[:, None] + np.arange(3)[None]
-        stiffness = np.full(len(hinges), rod.hinge_stiffness or 0.0)
-        return cls(positions, springs, np.full(segments, SpringType.REGULAR),
-                   particle_masses=masses, rod_hinges=hinges, rod_hinge_stiffness=stiffness,
+        hinge_stiffness = np.full(len(hinges), rod.hinge_stiffness or 0.0)
+        elements = np.zeros((0, 6), dtype=np.int64)
+        if rod.twisting_stiffness is not None:
+            across = np.cross(unit, (0.0, 1.0, 0.0))
+            if np.linalg.norm(across) < 0.1:  # a vertical rope
+                across = np.cross(unit, (1.0, 0.0, 0.0))
+            across /= np.linalg.norm(across)
+            tip, opposite = rod.ghosts.T
+            midpoints = 0.5 * (positions[:-1] + positions[1:])
+            offset = 0.5 * rod.segment_length * across
+            positions = np.concatenate([positions, midpoints + offset, midpoints - offset])
+            first, second = np.arange(segments), np.arange(1, segments + 1)
+            springs = np.concatenate([springs] + [np.column_stack([ghost, end])
+                                                  for ghost in (tip, opposite)
+                                                  for end in (first, second)]
+                                     + [np.column_stack([tip, opposite])])
+            masses = np.full(3 * segments + 1, 0.25)
+            masses[1:segments] = 0.5
+            inner = np.arange(1, segments)
+            elements = np.concatenate([np.column_stack([side[inner - 1], inner - 1, inner, inner,
+                                                        inner + 1, side[inner]])
+                                       for side in (tip, opposite)])
+        return cls(positions, springs, np.full(len(springs), SpringType.REGULAR),
+                   particle_masses=masses, rod_hinges=hinges,
+                   rod_hinge_stiffness=hinge_stiffness, dihedral_elements=elements,
+                   dihedral_stiffness=np.full(len(elements), rod.twist_stiffness or 0.0),
                    rod=rod)
 
 
@@ -482,24 +549,28 @@ class Body:
 class Rod:
     """A rope's mechanics as `Body.rope` took them (SI units; None where not given).
 
-    length: m; segments: the number of segments; radius: m; youngs_modulus: Pa; density:
-    kg/m^3; stretch_stiffness: E A in N; bending_stiffness: E I in N m^2.
+    length: m; segments: the number of segments; radius: m; youngs_modulus, shear_modulus:
+    Pa; density: kg/m^3; stretch_stiffness: E A in N; bending_stiffness: E I in N m^2;
+    twisting_stiffness: G J in N m^2.
     """
 
     length: float
     segments: int
     radius: float | None = None
     youngs_modulus: float | None = None
+    shear_modulus: float | None = None
     density: float | None = None
     stretch_stiffness: float | None = None
     bending_stiffness: float | None = None
+    twisting_stiffness: float | None = None
 
     @classmethod
-    def from_parameters(cls, length, segments, radius, youngs_modulus, density,
-                        stretch_stiffness, bending_stiffness) -> "Rod":
+    def from_parameters(cls, length, segments, radius, youngs_modulus, shear_modulus, density,
+                        stretch_stiffness, bending_stiffness, twisting_stiffness) -> "Rod":
         """The Rod of Body.rope's arguments, each checked (a ValueError names the culprit)."""
         if radius is None:
-            for name, value in (("youngs_modulus", youngs_modulus), ("density", density)):
+            for name, value in (("youngs_modulus", youngs_modulus),
+                                ("shear_modulus", shear_modulus), ("density", density)):
                 if value is not None:
                     raise ValueError(f"{name} needs a radius (the cross-section it acts on)")
         else:
@@ -524,10 +595,22 @@ class Rod:
             if bending_stiffness is not None:
                 bending_stiffness = check_range("bending_stiffness", bending_stiffness,
                                                 *ROD_STIFFNESS_RANGE, True, True)
+        if shear_modulus is not None:
+            shear_modulus = check_range("shear_modulus", shear_modulus, *MODULUS_RANGE, True,
+                                        True)
+            if twisting_stiffness is not None:
+                raise ValueError("give shear_modulus (with radius) or twisting_stiffness, not "
+                                 "both")
+            twisting_stiffness = _derived("twisting_stiffness", "G pi r^4 / 2",
+                                          shear_modulus * np.pi * radius ** 4 / 2,
+                                          ROD_STIFFNESS_RANGE)
+        elif twisting_stiffness is not None:
+            twisting_stiffness = check_range("twisting_stiffness", twisting_stiffness,
+                                             *ROD_STIFFNESS_RANGE, True, True)
         if density is not None:
             density = check_range("density", density, *DENSITY_RANGE, True, True)
-        return cls(length, segments, radius, youngs_modulus, density, stretch_stiffness,
-                   bending_stiffness)
+        return cls(length, segments, radius, youngs_modulus, shear_modulus, density,
+                   stretch_stiffness, bending_stiffness, twisting_stiffness)
 
     @property
     def segment_length(self) -> float:
@@ -544,7 +627,8 @@ class Rod:
     @property
     def segment_mass(self) -> float | None:
         """rho A l, the mass of one segment in kg (None without density): PhysicsParams'
-        mass for the rope's lumped particle masses (1 inside, 1/2 at the ends)."""
+        mass for the rope's relative particle masses (1 inside, 1/2 at the ends; with twist
+        1/2, 1/4 at the ends, and 1/4 for each ghost)."""
         if self.density is None:
             return None
         return self.density * np.pi * self.radius ** 2 * self.segment_length
@@ -556,6 +640,28 @@ class Rod:
         if self.bending_stiffness is None:
             return None
         return self.bending_stiffness / (2.0 * self.segment_length)
+
+    @property
+    def twist_stiffness(self) -> float | None:
+        """K = G J / (4 l) in N m, the constant of each of an interior particle's two twist
+        elements (None without G J)."""
+        if self.twisting_stiffness is None:
+            return None
+        return self.twisting_stiffness / (4.0 * self.segment_length)
+
+    @property
+    def centerline(self) -> np.ndarray:
+        """(segments + 1,) the rope's particles along its axis, from its origin."""
+        return np.arange(self.segments + 1)
+
+    @property
+    def ghosts(self) -> np.ndarray:
+        """(segments, 2) the ghost particles of each segment: the tip of its material frame's
+        director and its opposite; (0, 2) without a twisting stiffness."""
+        if self.twisting_stiffness is None:
+            return np.zeros((0, 2), dtype=np.int64)
+        n = self.segments
+        return np.column_stack([np.arange(n + 1, 2 * n + 1), np.arange(2 * n + 1, 3 * n + 1)])
 
     def params(self, **changes) -> PhysicsParams:
         """PhysicsParams with k_regular = E A / l and mass = rho A l where this rod has them,
@@ -574,6 +680,34 @@ def _derived(name: str, formula: str, value: float, allowed: tuple[float, float]
         raise ValueError(f"{name} = {formula} = {value:g} must be in [{allowed[0]:g}, "
                          f"{allowed[1]:g}]: change youngs_modulus or radius")
     return float(value)
+
+
+def _dihedrals(elements, stiffness, positions: np.ndarray, components: np.ndarray):
+    """The (D, 6) dihedral elements and their (D,) constants, checked, or a ValueError."""
+    elements = _index_array("dihedral_elements", elements, 6, positions.shape[0])
+    array = np.asarray(stiffness)
+    if array.dtype.kind not in "fiu" or array.reshape(-1).shape != (len(elements),):
+        raise ValueError(f"dihedral_stiffness must be ({len(elements)},) real numbers, one per "
+                         f"element, got {array.shape} of {array.dtype}")
+    array = array.reshape(-1).astype(np.float64)
+    if not ((array >= 0.0) & (array <= MAX_HINGE_STIFFNESS)).all():
+        raise ValueError(f"dihedral_stiffness must be in [0, {MAX_HINGE_STIFFNESS:g}] N m")
+    if len(elements):
+        p1, p4 = positions[elements[:, 0]], positions[elements[:, 5]]
+        p2 = 0.5 * (positions[elements[:, 1]] + positions[elements[:, 2]])
+        p3 = 0.5 * (positions[elements[:, 3]] + positions[elements[:, 4]])
+        g = p2 - p3
+        a, b = np.cross(p1 - p2, g), np.cross(p4 - p3, g)
+        scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+        if not (scale > 0).all():
+            raise ValueError("dihedral_elements must span two planes at rest (no three of "
+                             "their points in a line)")
+        sine = np.einsum("dj,dj->d", np.cross(b, a), g) / np.linalg.norm(g, axis=1)
+        if (np.abs(np.arctan2(sine, np.einsum("dj,dj->d", a, b))) > 1e-9).any():
+            raise ValueError("dihedral_elements must be flat at rest (dihedral angle 0)")
+        if (components[elements] != components[elements[:, :1]]).any():
+            raise ValueError("dihedral_elements must join particles of one component")
+    return elements, array
 
 
 def _rod_hinges(hinges, stiffness, positions: np.ndarray, components: np.ndarray):

@@ -168,11 +168,14 @@ class Simulator:
         self._hinges = np.ascontiguousarray(body.rod_hinges, dtype=np.int64)
         hinge_stiffness = (np.ascontiguousarray(body.rod_hinge_stiffness) if body.num_hinges
                            else np.zeros((0, 0)))
+        self._dihedrals = np.ascontiguousarray(body.dihedral_elements, dtype=np.int64)
+        dihedral_stiffness = (np.ascontiguousarray(body.dihedral_stiffness)
+                              if len(self._dihedrals) else np.zeros((0, 0)))
         topology = (np.ascontiguousarray(self._springs[self._order]),
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
                     self._members, self._member_start, self._edges, self._edge_start,
-                    self._hinges, hinge_stiffness)
+                    self._hinges, hinge_stiffness, self._dihedrals, dihedral_stiffness)
         # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         boxes = (np.zeros((6 * (count + len(self._triangles) + len(self._edges))
@@ -576,8 +579,8 @@ class Simulator:
         return 0.5 * np.einsum("icb,icb,ib->b", self._v, self._v, self._mass)
 
     def potential_energy(self) -> np.ndarray:
-        """(B,) gravitational + spring + floor penalty + bending potential energy in J (zero
-        at y = 0)."""
+        """(B,) gravitational + spring + floor penalty + bending + twist potential energy in J
+        (zero at y = 0)."""
         params = self._params
         gravitational = params.gravity * (self._mass * self._x[:, 1, :]).sum(axis=0)
         stretch = self.spring_lengths() - self.rest_lengths()  # (B, S)
@@ -585,7 +588,7 @@ class Simulator:
         elastic = 0.5 * (k_per_spring * stretch * stretch).sum(axis=1)
         depth = np.maximum(-self._x[:, 1, :], 0.0)
         floor = 0.5 * params.floor_stiffness * (depth * depth).sum(axis=0)
-        return gravitational + elastic + floor + self.bending_energy()
+        return gravitational + elastic + floor + self.bending_energy() + self.twist_energy()
 
     def bending_energy(self) -> np.ndarray:
         """(B,) the rod hinges' bending energy in J: K |kb|^2 = 4 K (|a| |b| - a.b) /
@@ -600,9 +603,30 @@ class Simulator:
         stiffness = self.body.rod_hinge_stiffness[:, None]
         return (4.0 * stiffness * (lengths - dot) / (lengths + dot)).sum(axis=0)
 
+    def twist_angles(self) -> np.ndarray:
+        """(B, D) the dihedral angle of every dihedral element in rad: a rod's twist between
+        two consecutive segments' material frames (kernels/stages/dihedral.py)."""
+        e = self._dihedrals
+        x = self._x
+        p1, p4 = x[e[:, 0]], x[e[:, 5]]  # (D, 3, B)
+        p2 = 0.5 * (x[e[:, 1]] + x[e[:, 2]])
+        p3 = 0.5 * (x[e[:, 3]] + x[e[:, 4]])
+        g = p2 - p3
+        a = np.cross(p1 - p2, g, axis=1)
+        b = np.cross(p4 - p3, g, axis=1)
+        sine = (np.cross(b, a, axis=1) * g).sum(axis=1) / np.sqrt((g * g).sum(axis=1))
+        return np.arctan2(sine, (a * b).sum(axis=1)).T
+
+    def twist_energy(self) -> np.ndarray:
+        """(B,) the dihedral elements' energy K phi^2 in J (a rod's twist); 0 without."""
+        if not len(self._dihedrals):
+            return np.zeros(self.num_envs)
+        angles = self.twist_angles()
+        return (self.body.dihedral_stiffness[None] * angles * angles).sum(axis=1)
+
     def energy(self) -> np.ndarray:
         """(B,) total mechanical energy in J: kinetic + gravitational + spring + floor +
-        bending."""
+        bending + twist."""
         return self.kinetic_energy() + self.potential_energy()
 
 

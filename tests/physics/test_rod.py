@@ -167,10 +167,10 @@ def test_a_rod_folded_back_on_itself_is_flagged_unstable_and_stays_finite():
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_a_batch_of_rods_equals_separate_runs(integrator):
-    """Rods with bending, pinned at one end, falling onto the floor (friction): each body of
-    a batch steps bit for bit as it would alone."""
+    """Rods with bending and twist, pinned at one end, falling onto the floor (friction):
+    each body of a batch steps bit for bit as it would alone."""
     rod = Body.rope(0.5, 8, origin=(0.0, 0.02, 0.0), stretch_stiffness=500.0,
-                    bending_stiffness=0.02).with_pinned([0])
+                    bending_stiffness=0.02, twisting_stiffness=0.01).with_pinned([0])
     params = rod.rod.params(integrator=integrator, dt=1e-4, stiffness_damping=1e-3)
     rng = np.random.default_rng(3)
     b = 4

@@ -7,9 +7,10 @@ calls their laws inside one particle pass, RK4's four evaluations and the implic
 stage module and one line in `forces` (and in `_explicit_substep`'s passes, for the fused
 path), not a change to each integrator. Contact enters the implicit solve explicitly (its
 force at the substep's start, no Jacobian): its stiffness is the floor's, well inside the
-explicit limit at the default time step. Rod bending enters it with its Gauss-Newton
-stiffness (stages/bending.py): a finely divided rod's bending modes are fast (w ~ 1 / l^2), and
-an explicit bending force would bring back the step limit the implicit scheme is for.
+explicit limit at the default time step. Rod bending and twist enter it with their
+Gauss-Newton stiffness (stages/bending.py, stages/dihedral.py): a finely divided rod's
+bending modes are fast (w ~ 1 / l^2), and an explicit bending force would bring back the
+step limit the implicit scheme is for.
 
 A loop over particles whose inner loop writes several rows of one array (x, y, z of f, say)
 reads the particle numbers from an array, `particles` (0..N-1), instead of counting them. LLVM
@@ -34,6 +35,7 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
 from msenv.physics.kernels.stages.base import add_base, base_force
 from msenv.physics.kernels.stages.bending import bending_operator, bending_stage
 from msenv.physics.kernels.stages.contact import contact_stage
+from msenv.physics.kernels.stages.dihedral import dihedral_operator, dihedral_stage
 from msenv.physics.kernels.stages.floor import (add_floor, apply_floor, contact_rows,
                                                 floor_jacobian, floor_normal,
                                                 floor_operator_diagonal, floor_parameters)
@@ -51,6 +53,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     bending_stage(state, topology[12], topology[13], prm, nb, b0, b1, f)
+    dihedral_stage(state, topology[14], topology[15], prm, nb, b0, b1, f)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
@@ -82,6 +85,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     bending_stage(state, topology[12], topology[13], prm, nb, b0, b1, f)
+    dihedral_stage(state, topology[14], topology[15], prm, nb, b0, b1, f)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6])
     for b in range(m):
         scratch[health + b] = 0.0
@@ -218,6 +222,8 @@ def _system_operator(p, out, x, bodies, topology, prm, h, nb, b0, b1, buffers):
                     b0, b1, 1.0)
     bending_operator(x, p, out, topology[12], topology[13], h, prm[STIFFNESS_DAMPING],
                      1.0, nb, b0, b1)
+    dihedral_operator(x, p, out, topology[14], topology[15], h, prm[STIFFNESS_DAMPING],
+                      1.0, nb, b0, b1)
     _filter(out, topology, nb, b0, b1)
 
 
@@ -293,9 +299,10 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
         ry = row(3 * i + 1, nb, b0)
         for b in range(m):
             res[ry + b] -= h[o + b] * h[o + b] * kf * jacobian[ry + b] * v[ry + b]
-    # The spring and bending operators with no damping apply h^2 K alone.
+    # The spring, bending and dihedral operators with no damping apply h^2 K alone.
     spring_operator(v, res, k, springs, types, spr, 0.0, 0.0, h, nb, b0, b1, -1.0)
     bending_operator(x, v, res, topology[12], topology[13], h, 0.0, -1.0, nb, b0, b1)
+    dihedral_operator(x, v, res, topology[14], topology[15], h, 0.0, -1.0, nb, b0, b1)
     _filter(res, topology, nb, b0, b1)
 
     for r in range(rows):

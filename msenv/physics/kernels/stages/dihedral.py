@@ -1,0 +1,180 @@
+"""Stage: dihedral-angle elements, the twist of rods (a Body.rope with a twisting stiffness).
+
+An element holds four points, p1 = x[e0], p2 = (x[e1] + x[e2]) / 2, p3 = (x[e3] + x[e4]) / 2,
+p4 = x[e5] (a point may be one particle, listed twice), and resists the dihedral angle phi
+between the planes (p1, p2, p3) and (p2, p3, p4) about the axis p2-p3, zero at rest:
+
+    F = p1 - p2, G = p2 - p3, H = p4 - p3, A = F x G, B = H x G,
+    phi = atan2((B x A) . G / |G|, A . B),   E = K phi^2,
+
+with the gradient of Blondel & Karplus (1996): dphi/dp1 = -|G| A / |A|^2, dphi/dp4 =
+|G| B / |B|^2, and the two axis points' terms, which make the forces sum to zero.
+
+A rod's twist (Body.rope): each segment e carries ghost particles off its midpoint, the tip
+of its material frame's director and its opposite (Umetani et al. 2014, "Position-based
+elastic rods": msenv's particles have no orientation of their own, which Bergou et al.
+2008's per-edge twist angle would need). Consecutive segments' ghosts of one side form the
+element (g_{e-1}, midpoint of e - 1, midpoint of e, g_e), whose dihedral angle about the
+line between the midpoints is the twist between the two material frames: exactly Bergou's
+parallel-transported twist m for a straight rod (and zero for frames transported without
+twist at any bend). Both sides have elements, K = G J / (2 (|e0_{e-1}| + |e0_e|)) each, so
+that every ghost's turn is resisted and the pair gives G J / 2 tau^2 over the Voronoi length.
+
+As for bending: Rayleigh damping beta (PhysicsParams.stiffness_damping) adds -2 K beta
+(grad phi . v) grad phi, and the implicit solve takes the Gauss-Newton stiffness
+2 K grad phi grad phi^T (rank one, positive semi-definite). A body without elements never
+compiles this stage (by the type of the stiffness array, as contact_stage).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, types, uint64
+from numba.extending import overload
+
+from msenv.physics.kernels.layout import DISTINCT, JIT, STIFFNESS_DAMPING, row
+
+
+@njit(inline="always", **JIT)
+def _point(x, r, s, n1, n2, b):
+    """The mean of the particles at rows r and s of x (3-tuples) for body b."""
+    return (0.5 * (x[r + b] + x[s + b]), 0.5 * (x[r + n1 + b] + x[s + n1 + b]),
+            0.5 * (x[r + n2 + b] + x[s + n2 + b]))
+
+
+@njit(inline="always", **JIT)
+def _cross(u, w):
+    return (u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0])
+
+
+@njit(inline="always", **JIT)
+def _dot(u, w):
+    return u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+
+
+@njit(inline="always", **JIT)
+def dihedral_gradient(p1, p2, p3, p4):
+    """The dihedral angle phi of four points (3-tuples) and its gradient with respect to
+    each: (phi, d1, d2, d3, d4), each d a 3-tuple."""
+    f = (p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2])
+    g = (p2[0] - p3[0], p2[1] - p3[1], p2[2] - p3[2])
+    h = (p4[0] - p3[0], p4[1] - p3[1], p4[2] - p3[2])
+    a = _cross(f, g)
+    e = _cross(h, g)
+    length = np.sqrt(_dot(g, g))
+    angle = np.arctan2(_dot(_cross(e, a), g) / length, _dot(a, e))
+    sa = length / _dot(a, a)
+    se = length / _dot(e, e)
+    fa = _dot(f, g) / (length * length) * sa  # (F . G) / (|A|^2 |G|)
+    he = _dot(h, g) / (length * length) * se
+    d1 = (-sa * a[0], -sa * a[1], -sa * a[2])
+    d4 = (se * e[0], se * e[1], se * e[2])
+    d2 = ((sa + fa) * a[0] - he * e[0], (sa + fa) * a[1] - he * e[1],
+          (sa + fa) * a[2] - he * e[2])
+    d3 = (-(se - he) * e[0] - fa * a[0], -(se - he) * e[1] - fa * a[1],
+          -(se - he) * e[2] - fa * a[2])
+    return angle, d1, d2, d3, d4
+
+
+@njit(inline="always", **JIT)
+def _rows(elements, d, nb, b0):
+    """Row offsets of element d's six particles."""
+    return (row(3 * elements[d, 0], nb, b0), row(3 * elements[d, 1], nb, b0),
+            row(3 * elements[d, 2], nb, b0), row(3 * elements[d, 3], nb, b0),
+            row(3 * elements[d, 4], nb, b0), row(3 * elements[d, 5], nb, b0))
+
+
+@njit(inline="always", **JIT)
+def _points(x, r, n1, n2, b):
+    """The element's four points from its particles' rows r (six offsets), for body b."""
+    return ((x[r[0] + b], x[r[0] + n1 + b], x[r[0] + n2 + b]), _point(x, r[1], r[2], n1, n2, b),
+            _point(x, r[3], r[4], n1, n2, b), (x[r[5] + b], x[r[5] + n1 + b], x[r[5] + n2 + b]))
+
+
+@njit(inline="always", **JIT)
+def _rate(d1, d2, d3, d4, q):
+    """grad phi . the rates q of the four points (4 3-tuples)."""
+    return _dot(d1, q[0]) + _dot(d2, q[1]) + _dot(d3, q[2]) + _dot(d4, q[3])
+
+
+@njit(inline="always", **JIT)
+def _add_element(f, r, n1, n2, b, s, d1, d2, d3, d4):
+    """f += s * grad phi on the element's particles (an axis point's half to each of its)."""
+    for c in range(3):
+        o = uint64(0) if c == 0 else (n1 if c == 1 else n2)
+        f[r[0] + o + b] += s * d1[c]
+        f[r[1] + o + b] += 0.5 * s * d2[c]
+        f[r[2] + o + b] += 0.5 * s * d2[c]
+        f[r[3] + o + b] += 0.5 * s * d3[c]
+        f[r[4] + o + b] += 0.5 * s * d3[c]
+        f[r[5] + o + b] += s * d4[c]
+
+
+@njit(**DISTINCT)
+def add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f):
+    """f += every dihedral element's force -2 K (phi + beta dphi/dt) grad phi on bodies
+    b0..b1. elements: (D, 6) particles; stiffness: (D,) K in N m (J per rad^2)."""
+    x, v = state[0], state[1]
+    m = uint64(b1 - b0)
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    beta = prm[STIFFNESS_DAMPING]
+    for d in range(elements.shape[0]):
+        r = _rows(elements, d, nb, b0)
+        k = stiffness[d]
+        for b in range(m):
+            p1, p2, p3, p4 = _points(x, r, n1, n2, b)
+            angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
+            rate = _rate(d1, d2, d3, d4, _points(v, r, n1, n2, b))
+            _add_element(f, r, n1, n2, b, -2.0 * k * (angle + beta * rate), d1, d2, d3, d4)
+
+
+@njit(**DISTINCT)
+def add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+    """out += sign (h^2 + h beta) 2 K (grad phi . p) grad phi for every element: its
+    Gauss-Newton stiffness (and Rayleigh damping) in the implicit solve, grad phi at x."""
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    for d in range(elements.shape[0]):
+        r = _rows(elements, d, nb, b0)
+        k = stiffness[d]
+        for b in range(m):
+            hb = h[o + b]
+            p1, p2, p3, p4 = _points(x, r, n1, n2, b)
+            angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
+            along = _rate(d1, d2, d3, d4, _points(p, r, n1, n2, b))
+            _add_element(out, r, n1, n2, b, sign * (hb * hb + hb * beta) * 2.0 * k * along,
+                         d1, d2, d3, d4)
+
+
+def dihedral_stage(state, elements, stiffness, prm, nb, b0, b1, f):
+    """add_dihedrals for a body with dihedral elements, nothing otherwise (chosen by the type
+    of `stiffness`: (D,) with elements, a 2-D empty array without)."""
+
+
+@overload(dihedral_stage, jit_options=JIT)
+def _dihedral_stage(state, elements, stiffness, prm, nb, b0, b1, f):
+    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
+        def with_elements(state, elements, stiffness, prm, nb, b0, b1, f):
+            add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f)
+        return with_elements
+
+    def without(state, elements, stiffness, prm, nb, b0, b1, f):
+        pass
+    return without
+
+
+def dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+    """add_dihedral_operator for a body with dihedral elements, nothing otherwise."""
+
+
+@overload(dihedral_operator, jit_options=JIT)
+def _dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
+        def with_elements(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+            add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1)
+        return with_elements
+
+    def without(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+        pass
+    return without
