@@ -23,6 +23,8 @@ MAX_ATTACHED = 4096
 """most cubes of Body.attached_cubes"""
 MAX_SEGMENTS = 100_000
 """most segments of a rope"""
+MAX_CLOTH_CELLS = 1024
+"""most cells of a cloth along each side"""
 RADIUS_RANGE = (1e-6, 1e2)
 """allowed radius of a rope in m"""
 MODULUS_RANGE = (1.0, 1e13)
@@ -130,9 +132,9 @@ class Body:
             sum of its two rest edge lengths: its energy is K |kb|^2, |kb| = 2 tan(phi / 2)
             for a turning angle phi.
         dihedral_elements: (D, 6) int, default none: particles (e0, ..., e5) of elements that
-            resist the dihedral angle of the points x[e0], (x[e1] + x[e2]) / 2,
-            (x[e3] + x[e4]) / 2, x[e5] (kernels/stages/dihedral.py; a rope's twist); zero at
-            rest.
+            resist the fold of the points x[e0], (x[e1] + x[e2]) / 2, (x[e3] + x[e4]) / 2,
+            x[e5] about the line through the middle two (kernels/stages/dihedral.py; a
+            rope's twist, a cloth's bending); flat at rest, the outer two on opposite sides.
         dihedral_stiffness: (D,) the constant K of each element in N m (J per rad^2): its
             energy is K phi^2.
         rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
@@ -484,10 +486,10 @@ class Body:
         the segment's material frame's director (Umetani et al. 2014) and its opposite; the
         pair keeps the centre of mass on the axis (one ghost would let gravity twist a level
         rope). Each interior particle is then the axis of two twist elements
-        (`dihedral_elements`, the first D / 2 of the first ghosts, then of the second ones,
-        K = G J / (4 l) each, kernels/stages/dihedral.py): each ghost's turn about its
-        segment is resisted, and the two together give G J / 2 tau^2 of twist over the
-        Voronoi length. A segment's mass is then split: a
+        (`dihedral_elements`: the first D / 2 from each first ghost to the next segment's
+        second, then from each second to the next first, K = G J / (4 l) each,
+        kernels/stages/dihedral.py): each ghost's turn about its segment is resisted, and the
+        two together give G J / 2 tau^2 of twist over the Voronoi length. A segment's mass is then split: a
         quarter to each ghost and to each end, so that the rope's weight and translational
         inertia stay rho A l a segment; its twisting inertia is m l^2 / 8 against a solid
         section's m r^2 / 2 (twist waves run slower by l / (2 r); the static twist is
@@ -535,14 +537,88 @@ class Body:
             masses = np.full(3 * segments + 1, 0.25)
             masses[1:segments] = 0.5
             inner = np.arange(1, segments)
-            elements = np.concatenate([np.column_stack([side[inner - 1], inner - 1, inner, inner,
-                                                        inner + 1, side[inner]])
-                                       for side in (tip, opposite)])
+            elements = np.concatenate([np.column_stack([before[inner - 1], inner - 1, inner,
+                                                        inner, inner + 1, after[inner]])
+                                       for before, after in ((tip, opposite), (opposite, tip))])
         return cls(positions, springs, np.full(len(springs), SpringType.REGULAR),
                    particle_masses=masses, rod_hinges=hinges,
                    rod_hinge_stiffness=hinge_stiffness, dihedral_elements=elements,
                    dihedral_stiffness=np.full(len(elements), rod.twist_stiffness or 0.0),
                    rod=rod)
+
+    @classmethod
+    def cloth(cls, width: float = 1.0, depth: float = 1.0, nx: int = 10, nz: int = 10,
+              origin=(0.0, 0.0, 0.0), *, bending_stiffness: float | None = None) -> "Body":
+        """A cloth of `width` (along x) by `depth` (along z) m, lying flat at the height of
+        `origin` (its min corner): a grid of nx x nz cells, (nx + 1) (nz + 1) particles,
+        particle (i, j) at origin + (i width / nx, 0, j depth / nz) numbered i (nz + 1) + j.
+
+        Stretch springs (REGULAR, k_regular) along the grid lines and shear springs (FACE,
+        k_face) along both diagonals of every cell (Provot 1995). For square cells of a
+        large sheet they give the membrane a stretch modulus Y = k_s + k_s k_d / (k_s + k_d)
+        in N/m (force per width over strain) and a Poisson ratio k_d / (k_s + k_d) (k_s =
+        k_regular, k_d = k_face). Particles carry the lumped masses of a uniform sheet: 1
+        inside, 1/2 on an edge, 1/4 at a corner, so that mass is the areal density times the
+        cell area. No cells and no faces (the cloth is not a volume: other bodies do not
+        collide with it, it collides with theirs).
+
+        A `bending_stiffness` D (N m, a plate's E t^3 / 12 (1 - nu^2)) adds fold elements
+        (`dihedral_elements`, kernels/stages/dihedral.py) across every interior grid line:
+        the two triangles beside it, the cells split along one diagonal, and again along the
+        other, each K = D hz / (4 hx) across a line along z and D hx / (4 hz) across one
+        along x (hx, hz the cell edges). One triangulation alone would couple bending and
+        twist (its energy (D / 2) ((k_xx + k_xz)^2 + (k_zz + k_xz)^2) per area has a free
+        crease along its diagonals); the two together give a plate of Poisson ratio 0,
+        (D / 2) (k_xx^2 + k_zz^2 + 2 k_xz^2) per area, exactly under uniform curvature, so
+        that a strip bends as a rod of E I = D times its width.
+        """
+        width = check_range("width", width, *CELL_SIZE_RANGE, True, True)
+        depth = check_range("depth", depth, *CELL_SIZE_RANGE, True, True)
+        nx = check_integer("nx", nx, high=MAX_CLOTH_CELLS)
+        nz = check_integer("nz", nz, high=MAX_CLOTH_CELLS)
+        origin = _point("origin", origin)
+        hx, hz = width / nx, depth / nz
+        if min(hx, hz) < CELL_SIZE_RANGE[0]:
+            raise ValueError(f"width / nx and depth / nz must be at least "
+                             f"{CELL_SIZE_RANGE[0]:g} m, got {hx:g} and {hz:g}")
+        if bending_stiffness is not None:
+            bending_stiffness = check_range("bending_stiffness", bending_stiffness,
+                                            *ROD_STIFFNESS_RANGE, True, True)
+        i, j = np.meshgrid(np.arange(nx + 1), np.arange(nz + 1), indexing="ij")
+        positions = origin + np.stack([i * hx, np.zeros_like(i, dtype=float), j * hz],
+                                      axis=-1).reshape(-1, 3)
+        p = np.arange((nx + 1) * (nz + 1)).reshape(nx + 1, nz + 1)
+        lines = np.concatenate([np.column_stack([p[:-1, :].ravel(), p[1:, :].ravel()]),
+                                np.column_stack([p[:, :-1].ravel(), p[:, 1:].ravel()])])
+        diagonals = np.concatenate([np.column_stack([p[:-1, :-1].ravel(), p[1:, 1:].ravel()]),
+                                    np.column_stack([p[1:, :-1].ravel(), p[:-1, 1:].ravel()])])
+        springs = np.concatenate([lines, diagonals])
+        types = np.concatenate([np.full(len(lines), SpringType.REGULAR),
+                                np.full(len(diagonals), SpringType.FACE)])
+        weight_x = np.where((np.arange(nx + 1) == 0) | (np.arange(nx + 1) == nx), 0.5, 1.0)
+        weight_z = np.where((np.arange(nz + 1) == 0) | (np.arange(nz + 1) == nz), 0.5, 1.0)
+        masses = np.outer(weight_x, weight_z).ravel()
+        elements = np.zeros((0, 6), dtype=np.int64)
+        stiffness = np.zeros(0)
+        if bending_stiffness is not None:
+            # Across the line along z at x_i (1 <= i < nx), between z_j and z_j+1 (ends a, b):
+            # the opposite corners of the cells before and after, split along (i, j)-(i + 1,
+            # j + 1): (i - 1, j), (i + 1, j + 1); split along the other diagonal:
+            # (i - 1, j + 1), (i + 1, j).
+            a, b = p[1:-1, :-1].ravel(), p[1:-1, 1:].ravel()
+            along_z = [np.column_stack([p[:-2, :-1].ravel(), a, a, b, b, p[2:, 1:].ravel()]),
+                       np.column_stack([p[:-2, 1:].ravel(), a, a, b, b, p[2:, :-1].ravel()])]
+            # Across the line along x at z_j (1 <= j < nz), between x_i and x_i+1: (i, j - 1),
+            # (i + 1, j + 1); and (i + 1, j - 1), (i, j + 1).
+            a, b = p[:-1, 1:-1].ravel(), p[1:, 1:-1].ravel()
+            along_x = [np.column_stack([p[:-1, :-2].ravel(), a, a, b, b, p[1:, 2:].ravel()]),
+                       np.column_stack([p[1:, :-2].ravel(), a, a, b, b, p[:-1, 2:].ravel()])]
+            elements = np.concatenate(along_z + along_x)
+            count_z, count_x = 2 * len(along_z[0]), 2 * len(along_x[0])
+            stiffness = np.concatenate([np.full(count_z, bending_stiffness * hz / (4 * hx)),
+                                        np.full(count_x, bending_stiffness * hx / (4 * hz))])
+        return cls(positions, springs, types, particle_masses=masses,
+                   dihedral_elements=elements, dihedral_stiffness=stiffness)
 
 
 @dataclass(frozen=True)
@@ -697,14 +773,15 @@ def _dihedrals(elements, stiffness, positions: np.ndarray, components: np.ndarra
         p2 = 0.5 * (positions[elements[:, 1]] + positions[elements[:, 2]])
         p3 = 0.5 * (positions[elements[:, 3]] + positions[elements[:, 4]])
         g = p2 - p3
-        a, b = np.cross(p1 - p2, g), np.cross(p4 - p3, g)
+        a, b = np.cross(p1 - p2, g), np.cross(p3 - p4, g)
         scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
         if not (scale > 0).all():
             raise ValueError("dihedral_elements must span two planes at rest (no three of "
                              "their points in a line)")
         sine = np.einsum("dj,dj->d", np.cross(b, a), g) / np.linalg.norm(g, axis=1)
         if (np.abs(np.arctan2(sine, np.einsum("dj,dj->d", a, b))) > 1e-9).any():
-            raise ValueError("dihedral_elements must be flat at rest (dihedral angle 0)")
+            raise ValueError("dihedral_elements must be flat at rest, their outer points on "
+                             "opposite sides of the axis (fold 0)")
         if (components[elements] != components[elements[:, :1]]).any():
             raise ValueError("dihedral_elements must join particles of one component")
     return elements, array

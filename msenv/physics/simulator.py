@@ -588,7 +588,7 @@ class Simulator:
         elastic = 0.5 * (k_per_spring * stretch * stretch).sum(axis=1)
         depth = np.maximum(-self._x[:, 1, :], 0.0)
         floor = 0.5 * params.floor_stiffness * (depth * depth).sum(axis=0)
-        return gravitational + elastic + floor + self.bending_energy() + self.twist_energy()
+        return gravitational + elastic + floor + self.bending_energy() + self.dihedral_energy()
 
     def bending_energy(self) -> np.ndarray:
         """(B,) the rod hinges' bending energy in J: K |kb|^2 = 4 K (|a| |b| - a.b) /
@@ -603,9 +603,10 @@ class Simulator:
         stiffness = self.body.rod_hinge_stiffness[:, None]
         return (4.0 * stiffness * (lengths - dot) / (lengths + dot)).sum(axis=0)
 
-    def twist_angles(self) -> np.ndarray:
-        """(B, D) the dihedral angle of every dihedral element in rad: a rod's twist between
-        two consecutive segments' material frames (kernels/stages/dihedral.py)."""
+    def dihedral_angles(self) -> np.ndarray:
+        """(B, D) the fold of every dihedral element in rad (kernels/stages/dihedral.py): a
+        rod's twist between two consecutive segments' material frames, a cloth's bending
+        angle across an interior grid line."""
         e = self._dihedrals
         x = self._x
         p1, p4 = x[e[:, 0]], x[e[:, 5]]  # (D, 3, B)
@@ -613,15 +614,16 @@ class Simulator:
         p3 = 0.5 * (x[e[:, 3]] + x[e[:, 4]])
         g = p2 - p3
         a = np.cross(p1 - p2, g, axis=1)
-        b = np.cross(p4 - p3, g, axis=1)
+        b = np.cross(p3 - p4, g, axis=1)
         sine = (np.cross(b, a, axis=1) * g).sum(axis=1) / np.sqrt((g * g).sum(axis=1))
         return np.arctan2(sine, (a * b).sum(axis=1)).T
 
-    def twist_energy(self) -> np.ndarray:
-        """(B,) the dihedral elements' energy K phi^2 in J (a rod's twist); 0 without."""
+    def dihedral_energy(self) -> np.ndarray:
+        """(B,) the dihedral elements' energy K phi^2 in J (a rod's twist, a cloth's
+        bending); 0 without."""
         if not len(self._dihedrals):
             return np.zeros(self.num_envs)
-        angles = self.twist_angles()
+        angles = self.dihedral_angles()
         return (self.body.dihedral_stiffness[None] * angles * angles).sum(axis=1)
 
     def energy(self) -> np.ndarray:

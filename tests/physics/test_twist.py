@@ -53,9 +53,9 @@ def test_twisting_a_clamped_rod_stores_gj_theta_squared_over_2l(integrator):
     span = 1.0 - 1.0 / segments
     expected = GJ * theta ** 2 / (2 * span)
     assert sim.potential_energy()[0] == pytest.approx(expected, rel=0.02)
-    assert sim.twist_energy()[0] == pytest.approx(expected, rel=0.02)
+    assert sim.dihedral_energy()[0] == pytest.approx(expected, rel=0.02)
     # Uniform: every element, of either ghost's side, carries the same share of the twist.
-    angles = sim.twist_angles()[0]
+    angles = sim.dihedral_angles()[0]
     assert angles.shape == (2 * (segments - 1),)
     np.testing.assert_allclose(angles, theta / (segments - 1), rtol=0.02)
 
@@ -81,7 +81,7 @@ def test_a_couple_at_the_free_end_twists_a_clamped_rod_by_t_l_over_gj(integrator
     sim = Simulator(rod, params)
     sim.step(round(2.0 / params.dt), forces=forces)
     assert not sim.unstable.any() and np.abs(sim.v).max() < 1e-3
-    sides = sim.twist_angles()[0].reshape(2, segments - 1)  # the two ghosts' elements
+    sides = sim.dihedral_angles()[0].reshape(2, segments - 1)  # the two ghosts' elements
     theta = abs(sides.sum(axis=1).mean())
     assert np.ptp(sides.sum(axis=1)) < 1e-3 * theta  # the pair turned as one
     span = (segments - 1) * rod.rod.segment_length
@@ -117,7 +117,7 @@ def test_a_bent_and_twisted_rod_keeps_its_energy_without_damping():
     sim = Simulator(rod, params)
     sim.x = bent_and_twisted(rod, 0.1, 0.15)
     start = sim.energy()[0]
-    assert sim.twist_energy()[0] > 0.2 * start and sim.bending_energy()[0] > 0.2 * start
+    assert sim.dihedral_energy()[0] > 0.2 * start and sim.bending_energy()[0] > 0.2 * start
     energies = []
     for _ in range(100):
         sim.step(1000)
@@ -128,7 +128,7 @@ def test_a_bent_and_twisted_rod_keeps_its_energy_without_damping():
     assert abs(energies[-10:].mean() / energies[:10].mean() - 1.0) < 0.005
 
 
-def test_the_twist_force_is_minus_the_gradient_of_the_twist_energy():
+def test_the_twist_force_is_minus_the_gradient_of_the_dihedral_energy():
     """One semi-implicit step from rest with only twist acting (no springs): v = dt f / m."""
     rng = np.random.default_rng(4)
     rod = Body.rope(1.0, 4, twisting_stiffness=2.0)
@@ -137,7 +137,7 @@ def test_the_twist_force_is_minus_the_gradient_of_the_twist_energy():
                            floor_stiffness=0.0, floor_damping=0.0, dt=1e-7)
     sim = Simulator(rod, params)
     sim.x = x
-    assert sim.twist_energy()[0] > 0.0
+    assert sim.dihedral_energy()[0] > 0.0
     sim.step(1)
     force = sim.v[0] / (params.dt / rod.particle_masses[:, None])
     gradient = np.zeros_like(x)
@@ -146,7 +146,7 @@ def test_the_twist_force_is_minus_the_gradient_of_the_twist_energy():
             shifted = x.copy()
             shifted[index] += sign * 1e-6
             sim.reset(positions=shifted)
-            gradient[index] += sign * sim.twist_energy()[0] / 2e-6
+            gradient[index] += sign * sim.dihedral_energy()[0] / 2e-6
     np.testing.assert_allclose(force, -gradient, rtol=1e-5, atol=1e-6 * np.abs(force).max())
     assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()  # momentum kept
 
@@ -171,7 +171,7 @@ def test_a_level_rod_with_twist_sags_as_beam_theory_says_and_does_not_twist():
     assert 1.0 - sim.x[0, segments, 1] == pytest.approx(expected, rel=0.03)
     # The rod's twist, the mean turn of each ghost pair, is nil; each ghost alone sags under
     # its own weight against its twist elements, the two of a pair in opposite senses.
-    sides = sim.twist_angles()[0].reshape(2, segments - 1)
+    sides = sim.dihedral_angles()[0].reshape(2, segments - 1)
     assert np.abs(sides.mean(axis=0)).max() < 1e-9
     assert np.abs(sides).max() < 1e-3
 

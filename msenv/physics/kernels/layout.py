@@ -14,7 +14,8 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
                the current rest length (m) of each actuated spring and its inverse
     topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
-                members, member_start, edges, edge_start)
+                members, member_start, edges, edge_start, hinges, hinge_stiffness,
+                dihedrals, dihedral_stiffness)
                springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
                rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
                for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1;
@@ -22,7 +23,10 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                the second triangle of its quad), component by
                component, component c's from triangle_start[c] to triangle_start[c + 1];
                members: (N,) particles component by component, likewise by member_start;
-               edges: (E, 2) the outer faces' edges, component by component (edge_start)
+               edges: (E, 2) the outer faces' edges, component by component (edge_start);
+               hinges: (H, 3) rod hinges, hinge_stiffness: (H,) N m, or a 2-D empty array
+               for a body without (stages/bending.py); dihedrals: (D, 6) fold elements,
+               dihedral_stiffness: (D,) N m, or a 2-D empty array (stages/dihedral.py)
     buffers  = (work, spr, scratch, contact, unstable, time, boxes)
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the

@@ -1,24 +1,33 @@
-"""Stage: dihedral-angle elements, the twist of rods (a Body.rope with a twisting stiffness).
+"""Stage: dihedral-angle elements: the twist of rods and the bending of cloth.
 
 An element holds four points, p1 = x[e0], p2 = (x[e1] + x[e2]) / 2, p3 = (x[e3] + x[e4]) / 2,
-p4 = x[e5] (a point may be one particle, listed twice), and resists the dihedral angle phi
-between the planes (p1, p2, p3) and (p2, p3, p4) about the axis p2-p3, zero at rest:
+p4 = x[e5] (a point may be one particle, listed twice), and resists its fold phi about the
+axis p2-p3: pi less the (signed) angle between the half-planes (p2, p3, p1) and (p2, p3,
+p4), zero
+when the element is flat with p1 and p4 on opposite sides of the axis (a hinge of two
+triangles, as at rest):
 
-    F = p1 - p2, G = p2 - p3, H = p4 - p3, A = F x G, B = H x G,
+    F = p1 - p2, G = p2 - p3, H = p3 - p4, A = F x G, B = H x G,
     phi = atan2((B x A) . G / |G|, A . B),   E = K phi^2,
 
-with the gradient of Blondel & Karplus (1996): dphi/dp1 = -|G| A / |A|^2, dphi/dp4 =
-|G| B / |B|^2, and the two axis points' terms, which make the forces sum to zero.
+with the gradient of Blondel & Karplus (1996) (for the point p4 mirrored through p3):
+dphi/dp1 = -|G| A / |A|^2, dphi/dp4 = -|G| B / |B|^2, and the two axis points' terms, which
+make the forces sum to zero.
 
 A rod's twist (Body.rope): each segment e carries ghost particles off its midpoint, the tip
-of its material frame's director and its opposite (Umetani et al. 2014, "Position-based
-elastic rods": msenv's particles have no orientation of their own, which Bergou et al.
-2008's per-edge twist angle would need). Consecutive segments' ghosts of one side form the
-element (g_{e-1}, midpoint of e - 1, midpoint of e, g_e), whose dihedral angle about the
-line between the midpoints is the twist between the two material frames: exactly Bergou's
-parallel-transported twist m for a straight rod (and zero for frames transported without
-twist at any bend). Both sides have elements, K = G J / (2 (|e0_{e-1}| + |e0_e|)) each, so
-that every ghost's turn is resisted and the pair gives G J / 2 tau^2 over the Voronoi length.
+of its material frame's director g+ and its opposite g- (Umetani et al. 2014,
+"Position-based elastic rods": msenv's particles have no orientation of their own, which
+Bergou et al. 2008's per-edge twist angle would need). The element (g+_{e-1}, midpoint of
+e - 1, midpoint of e, g-_e) folds by the twist between the two material frames about the
+line between the midpoints: exactly Bergou's parallel-transported twist m for a straight
+rod (and zero for frames transported without twist at any bend); so does (g-_{e-1}, ...,
+g+_e). With K = G J / (2 (|e0_{e-1}| + |e0_e|)) for each, every ghost's turn is resisted and
+the pair gives G J / 2 tau^2 over the Voronoi length.
+
+Cloth bending (Body.cloth): the element (opposite corner, edge end, edge end, opposite
+corner) of two triangles sharing an interior grid line, its fold the discrete shell's
+dihedral angle (Bridson et al. 2003; Grinspun et al. 2003), K from the plate's bending
+stiffness (Body.cloth).
 
 As for bending: Rayleigh damping beta (PhysicsParams.stiffness_damping) adds -2 K beta
 (grad phi . v) grad phi, and the implicit solve takes the Gauss-Newton stiffness
@@ -54,11 +63,11 @@ def _dot(u, w):
 
 @njit(inline="always", **JIT)
 def dihedral_gradient(p1, p2, p3, p4):
-    """The dihedral angle phi of four points (3-tuples) and its gradient with respect to
-    each: (phi, d1, d2, d3, d4), each d a 3-tuple."""
+    """The fold phi of four points (3-tuples) and its gradient with respect to each:
+    (phi, d1, d2, d3, d4), each d a 3-tuple."""
     f = (p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2])
     g = (p2[0] - p3[0], p2[1] - p3[1], p2[2] - p3[2])
-    h = (p4[0] - p3[0], p4[1] - p3[1], p4[2] - p3[2])
+    h = (p3[0] - p4[0], p3[1] - p4[1], p3[2] - p4[2])
     a = _cross(f, g)
     e = _cross(h, g)
     length = np.sqrt(_dot(g, g))
@@ -68,11 +77,11 @@ def dihedral_gradient(p1, p2, p3, p4):
     fa = _dot(f, g) / (length * length) * sa  # (F . G) / (|A|^2 |G|)
     he = _dot(h, g) / (length * length) * se
     d1 = (-sa * a[0], -sa * a[1], -sa * a[2])
-    d4 = (se * e[0], se * e[1], se * e[2])
+    d4 = (-se * e[0], -se * e[1], -se * e[2])
     d2 = ((sa + fa) * a[0] - he * e[0], (sa + fa) * a[1] - he * e[1],
           (sa + fa) * a[2] - he * e[2])
-    d3 = (-(se - he) * e[0] - fa * a[0], -(se - he) * e[1] - fa * a[1],
-          -(se - he) * e[2] - fa * a[2])
+    d3 = ((se + he) * e[0] - fa * a[0], (se + he) * e[1] - fa * a[1],
+          (se + he) * e[2] - fa * a[2])
     return angle, d1, d2, d3, d4
 
 
