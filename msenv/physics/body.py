@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from msenv.physics.params import check_integer, check_range
+from msenv.physics.params import PhysicsParams, check_integer, check_range
 
-__all__ = ["SpringType", "Body", "POSITION_LIMIT", "CELL_SIZE_RANGE", "MAX_RESOLUTION"]
+__all__ = ["SpringType", "Body", "Rod", "POSITION_LIMIT", "CELL_SIZE_RANGE", "MAX_RESOLUTION"]
 
 POSITION_LIMIT = 1e9
 """largest |coordinate| in m of a rest position (and of an assigned state, see Simulator): far
@@ -20,9 +20,23 @@ CELL_SIZE_RANGE = (1e-4, 1e4)
 MAX_RESOLUTION = 64
 """largest cube resolution: 64^3 cells, 274,625 particles"""
 MAX_ATTACHED = 4096
+"""most cubes of Body.attached_cubes"""
 MAX_SEGMENTS = 100_000
 """most segments of a rope"""
-"""most cubes of Body.attached_cubes"""
+MAX_CLOTH_CELLS = 1024
+"""most cells of a cloth along each side"""
+RADIUS_RANGE = (1e-6, 1e2)
+"""allowed radius of a rope in m"""
+MODULUS_RANGE = (1.0, 1e13)
+"""allowed Young's and shear modulus in Pa: from a gel to past diamond (1.2e12)"""
+DENSITY_RANGE = (1e-3, 1e5)
+"""allowed density of a rope in kg/m^3 (osmium: 22,590)"""
+STRETCH_STIFFNESS_RANGE = (1e-9, 1e13)
+"""allowed stretch stiffness E A of a rope in N"""
+ROD_STIFFNESS_RANGE = (1e-12, 1e9)
+"""allowed bending (E I) and twisting (G J) stiffness of a rope in N m^2"""
+MAX_HINGE_STIFFNESS = 1e13
+"""largest bending constant of a rod hinge in N m (E I over twice the shortest segment)"""
 MASS_SCALE_RANGE = (1e-3, 1e3)
 """allowed relative particle mass"""
 
@@ -112,6 +126,18 @@ class Body:
         components: (N,) int, default 0: the component (a body of the scene, see `combine`)
             of each particle, numbered 0..K-1; springs join particles of one component, and
             components collide with each other through their outer faces.
+        rod_hinges: (H, 3) int, default none: consecutive particles (i, j, k) of a rod, each a
+            hinge that resists bending at j (kernels/stages/bending.py); straight at rest.
+        rod_hinge_stiffness: (H,) the bending constant K of each hinge in N m, E I over the
+            sum of its two rest edge lengths: its energy is K |kb|^2, |kb| = 2 tan(phi / 2)
+            for a turning angle phi.
+        dihedral_elements: (D, 6) int, default none: particles (e0, ..., e5) of elements that
+            resist the fold of the points x[e0], (x[e1] + x[e2]) / 2, (x[e3] + x[e4]) / 2,
+            x[e5] about the line through the middle two (kernels/stages/dihedral.py; a
+            rope's twist, a cloth's bending); flat at rest, the outer two on opposite sides.
+        dihedral_stiffness: (D,) the constant K of each element in N m (J per rad^2): its
+            energy is K phi^2.
+        rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -125,6 +151,12 @@ class Body:
     pinned: np.ndarray | None = None
     cell_actuators: np.ndarray | None = None
     components: np.ndarray | None = None
+    rod_hinges: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    rod_hinge_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    dihedral_elements: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 6), dtype=np.int64))
+    dihedral_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rod: "Rod | None" = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -179,6 +211,13 @@ class Body:
             raise ValueError("components must number the components 0..K-1")
         if springs.size and np.any(components[springs[:, 0]] != components[springs[:, 1]]):
             raise ValueError("springs must join particles of one component")
+        hinges, hinge_stiffness = _rod_hinges(self.rod_hinges, self.rod_hinge_stiffness,
+                                              positions, components)
+        dihedrals, dihedral_stiffness = _dihedrals(self.dihedral_elements,
+                                                   self.dihedral_stiffness, positions, components)
+        if self.rod is not None and not isinstance(self.rod, Rod):
+            raise ValueError(f"rod must be a msenv.physics.body.Rod or None, got "
+                             f"{type(self.rod).__name__}")
         for name, value in [
             ("components", components.astype(np.int64)),
             ("particle_masses", particle_masses),
@@ -191,6 +230,10 @@ class Body:
             ("faces", faces),
             ("rest_lengths", rest_lengths),
             ("rest_volumes", rest_volumes),
+            ("rod_hinges", hinges),
+            ("rod_hinge_stiffness", hinge_stiffness),
+            ("dihedral_elements", dihedrals),
+            ("dihedral_stiffness", dihedral_stiffness),
         ]:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -209,6 +252,16 @@ class Body:
     def num_cells(self) -> int:
         """C, the number of hexahedral cells."""
         return self.cells.shape[0]
+
+    @property
+    def num_hinges(self) -> int:
+        """H, the number of rod hinges (bending elements)."""
+        return self.rod_hinges.shape[0]
+
+    @property
+    def num_dihedrals(self) -> int:
+        """D, the number of dihedral elements (a rope's twist elements)."""
+        return self.dihedral_elements.shape[0]
 
     @property
     def num_components(self) -> int:
@@ -233,7 +286,10 @@ class Body:
         fields = dict(positions=self.positions, springs=self.springs,
                       spring_types=self.spring_types, cells=self.cells, faces=self.faces,
                       particle_masses=self.particle_masses, pinned=self.pinned,
-                      cell_actuators=self.cell_actuators, components=self.components)
+                      cell_actuators=self.cell_actuators, components=self.components,
+                      rod_hinges=self.rod_hinges, rod_hinge_stiffness=self.rod_hinge_stiffness,
+                      dihedral_elements=self.dihedral_elements,
+                      dihedral_stiffness=self.dihedral_stiffness, rod=self.rod)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -342,7 +398,9 @@ class Body:
         """One scene of several bodies, each a component (or several, if it is a scene
         already): they keep their particles, springs, cells, masses, pins and muscles, and
         collide with each other. Bodies that overlap (a particle strictly inside a cell of
-        another) raise ValueError: place them apart first (`translated`)."""
+        another) raise ValueError: place them apart first (`translated`). Rod hinges and
+        dihedral elements are kept; the scene's `rod` is None (each rope's Rod stays with its
+        own Body)."""
         if not bodies or not all(isinstance(b, Body) for b in bodies):
             raise ValueError("combine takes one or more msenv.physics.Body")
         offsets = np.cumsum([0] + [b.num_particles for b in bodies])
@@ -363,7 +421,12 @@ class Body:
             pinned=np.concatenate([b.pinned for b in bodies]),
             cell_actuators=np.concatenate([np.where(b.cell_actuators >= 0, b.cell_actuators + a, -1)
                                            for b, a in zip(bodies, actuator_offsets)]),
-            components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]))
+            components=np.concatenate([b.components + c for b, c in zip(bodies, component_offsets)]),
+            rod_hinges=np.concatenate([b.rod_hinges + o for b, o in zip(bodies, offsets)]),
+            rod_hinge_stiffness=np.concatenate([b.rod_hinge_stiffness for b in bodies]),
+            dihedral_elements=np.concatenate([b.dihedral_elements + o
+                                              for b, o in zip(bodies, offsets)]),
+            dihedral_stiffness=np.concatenate([b.dihedral_stiffness for b in bodies]))
 
     @classmethod
     def attached_cubes(cls, count: int, size: float = 1.0, layout: str = "row",
@@ -394,12 +457,44 @@ class Body:
 
     @classmethod
     def rope(cls, length: float = 1.0, segments: int = 50, origin=(0.0, 1.0, 0.0),
-             direction=(1.0, 0.0, 0.0)) -> "Body":
-        """A rope (or a hair) of `length` m: segments + 1 particles in a straight line from
-        `origin` along `direction`, joined by REGULAR springs, its stretch: k_regular = E A /
-        (length / segments) for a rope of Young's modulus E and cross-section A. No cells and
-        no faces; it resists stretch only (a chain), not bending nor twist. Pin an end with
-        `with_pinned([0])`."""
+             direction=(1.0, 0.0, 0.0), *, radius: float | None = None,
+             youngs_modulus: float | None = None, density: float | None = None,
+             shear_modulus: float | None = None, stretch_stiffness: float | None = None,
+             bending_stiffness: float | None = None,
+             twisting_stiffness: float | None = None) -> "Body":
+        """A rope, a hair or a rod of `length` m: segments + 1 particles in a straight line
+        from `origin` along `direction`, joined by REGULAR springs (its stretch). No cells and
+        no faces. Pin an end with `with_pinned([0])`; clamp it with `with_pinned([0, 1])`.
+
+        Its mechanics, for a solid round section of `radius` r (m), A = pi r^2,
+        I = pi r^4 / 4, J = pi r^4 / 2: a Young's modulus E (`youngs_modulus`, Pa) gives the
+        stretch stiffness E A (N) and the bending stiffness E I (N m^2), a shear modulus G
+        (`shear_modulus`, Pa) the twisting stiffness G J (N m^2); or give them directly as
+        `stretch_stiffness`, `bending_stiffness`, `twisting_stiffness` (then no radius is
+        needed). A `density`
+        (kg/m^3, with the radius) gives the particles the lumped masses of the rod: a
+        segment's mass rho A l, half of it at each end particle. With a bending stiffness,
+        every interior particle is a hinge (`rod_hinges`) resisting bending by discrete
+        curvature (kernels/stages/bending.py); without one the rope is a chain. The springs
+        take k_regular from PhysicsParams, as every body's do: `body.rod.params(...)` gives
+        PhysicsParams with k_regular = E A / l and mass = rho A l (l = length / segments).
+
+        With a twisting stiffness each segment e also gets a pair of ghost particles
+        (`rod.ghosts[e]`, after the segments + 1 of `rod.centerline`) l / 2 off its midpoint
+        on opposite sides, square to the rope (along direction x y, or x x for a vertical
+        rope), held by REGULAR springs to the segment's ends and to each other: the tips of
+        the segment's material frame's director (Umetani et al. 2014) and its opposite; the
+        pair keeps the centre of mass on the axis (one ghost would let gravity twist a level
+        rope). Each interior particle is then the axis of two twist elements
+        (`dihedral_elements`: the first D / 2 from each first ghost to the next segment's
+        second, then from each second to the next first, K = G J / (4 l) each,
+        kernels/stages/dihedral.py): each ghost's turn about its segment is resisted, and the
+        two together give G J / 2 tau^2 of twist over the Voronoi length. A segment's mass is then split: a
+        quarter to each ghost and to each end, so that the rope's weight and translational
+        inertia stay rho A l a segment; its twisting inertia is m l^2 / 8 against a solid
+        section's m r^2 / 2 (twist waves run slower by l / (2 r); the static twist is
+        exact).
+        """
         length = check_range("length", length, *CELL_SIZE_RANGE, True, True)
         segments = check_integer("segments", segments, high=MAX_SEGMENTS)
         origin = _point("origin", origin)
@@ -410,9 +505,312 @@ class Body:
         if length / segments < CELL_SIZE_RANGE[0]:
             raise ValueError(f"length / segments must be at least {CELL_SIZE_RANGE[0]:g} m, got "
                              f"{length / segments:g}")
-        positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * (axis / norm)
+        rod = Rod.from_parameters(length, segments, radius, youngs_modulus, shear_modulus,
+                                  density, stretch_stiffness, bending_stiffness,
+                                  twisting_stiffness)
+        unit = axis / norm
+        positions = origin + np.linspace(0.0, length, segments + 1)[:, None] * unit
         springs = np.column_stack([np.arange(segments), np.arange(1, segments + 1)])
-        return cls(positions, springs, np.full(segments, SpringType.REGULAR))
+        masses = None
+        if rod.density is not None:
+            masses = np.ones(segments + 1)
+            masses[[0, -1]] = 0.5
+        hinges = np.zeros((0, 3), dtype=np.int64)
+        if rod.bending_stiffness is not None:
+            hinges = np.arange(segments - 1)[:, None] + np.arange(3)[None]
+        hinge_stiffness = np.full(len(hinges), rod.hinge_stiffness or 0.0)
+        elements = np.zeros((0, 6), dtype=np.int64)
+        if rod.twisting_stiffness is not None:
+            across = np.cross(unit, (0.0, 1.0, 0.0))
+            if np.linalg.norm(across) < 0.1:  # a vertical rope
+                across = np.cross(unit, (1.0, 0.0, 0.0))
+            across /= np.linalg.norm(across)
+            tip, opposite = rod.ghosts.T
+            midpoints = 0.5 * (positions[:-1] + positions[1:])
+            offset = 0.5 * rod.segment_length * across
+            positions = np.concatenate([positions, midpoints + offset, midpoints - offset])
+            first, second = np.arange(segments), np.arange(1, segments + 1)
+            springs = np.concatenate([springs] + [np.column_stack([ghost, end])
+                                                  for ghost in (tip, opposite)
+                                                  for end in (first, second)]
+                                     + [np.column_stack([tip, opposite])])
+            masses = np.full(3 * segments + 1, 0.25)
+            masses[1:segments] = 0.5
+            inner = np.arange(1, segments)
+            elements = np.concatenate([np.column_stack([before[inner - 1], inner - 1, inner,
+                                                        inner, inner + 1, after[inner]])
+                                       for before, after in ((tip, opposite), (opposite, tip))])
+        return cls(positions, springs, np.full(len(springs), SpringType.REGULAR),
+                   particle_masses=masses, rod_hinges=hinges,
+                   rod_hinge_stiffness=hinge_stiffness, dihedral_elements=elements,
+                   dihedral_stiffness=np.full(len(elements), rod.twist_stiffness or 0.0),
+                   rod=rod)
+
+    @classmethod
+    def cloth(cls, width: float = 1.0, depth: float = 1.0, nx: int = 10, nz: int = 10,
+              origin=(0.0, 0.0, 0.0), *, bending_stiffness: float | None = None) -> "Body":
+        """A cloth of `width` (along x) by `depth` (along z) m, lying flat at the height of
+        `origin` (its min corner): a grid of nx x nz cells, (nx + 1) (nz + 1) particles,
+        particle (i, j) at origin + (i width / nx, 0, j depth / nz) numbered i (nz + 1) + j.
+
+        Stretch springs (REGULAR, k_regular) along the grid lines and shear springs (FACE,
+        k_face) along both diagonals of every cell (Provot 1995). For square cells of a
+        large sheet they give the membrane a stretch modulus Y = k_s + k_s k_d / (k_s + k_d)
+        in N/m (force per width over strain) and a Poisson ratio k_d / (k_s + k_d) (k_s =
+        k_regular, k_d = k_face). Particles carry the lumped masses of a uniform sheet: 1
+        inside, 1/2 on an edge, 1/4 at a corner, so that mass is the areal density times the
+        cell area. No cells and no faces (the cloth is not a volume: other bodies do not
+        collide with it, it collides with theirs).
+
+        A `bending_stiffness` D (N m, a plate's E t^3 / 12 (1 - nu^2)) adds fold elements
+        (`dihedral_elements`, kernels/stages/dihedral.py) across every interior grid line:
+        the two triangles beside it, the cells split along one diagonal, and again along the
+        other, each K = D hz / (4 hx) across a line along z and D hx / (4 hz) across one
+        along x (hx, hz the cell edges). One triangulation alone would couple bending and
+        twist (its energy (D / 2) ((k_xx + k_xz)^2 + (k_zz + k_xz)^2) per area has a free
+        crease along its diagonals); the two together give a plate of Poisson ratio 0,
+        (D / 2) (k_xx^2 + k_zz^2 + 2 k_xz^2) per area, exactly under uniform curvature, so
+        that a strip bends as a rod of E I = D times its width.
+        """
+        width = check_range("width", width, *CELL_SIZE_RANGE, True, True)
+        depth = check_range("depth", depth, *CELL_SIZE_RANGE, True, True)
+        nx = check_integer("nx", nx, high=MAX_CLOTH_CELLS)
+        nz = check_integer("nz", nz, high=MAX_CLOTH_CELLS)
+        origin = _point("origin", origin)
+        hx, hz = width / nx, depth / nz
+        if min(hx, hz) < CELL_SIZE_RANGE[0]:
+            raise ValueError(f"width / nx and depth / nz must be at least "
+                             f"{CELL_SIZE_RANGE[0]:g} m, got {hx:g} and {hz:g}")
+        if bending_stiffness is not None:
+            bending_stiffness = check_range("bending_stiffness", bending_stiffness,
+                                            *ROD_STIFFNESS_RANGE, True, True)
+        i, j = np.meshgrid(np.arange(nx + 1), np.arange(nz + 1), indexing="ij")
+        positions = origin + np.stack([i * hx, np.zeros_like(i, dtype=float), j * hz],
+                                      axis=-1).reshape(-1, 3)
+        p = np.arange((nx + 1) * (nz + 1)).reshape(nx + 1, nz + 1)
+        lines = np.concatenate([np.column_stack([p[:-1, :].ravel(), p[1:, :].ravel()]),
+                                np.column_stack([p[:, :-1].ravel(), p[:, 1:].ravel()])])
+        diagonals = np.concatenate([np.column_stack([p[:-1, :-1].ravel(), p[1:, 1:].ravel()]),
+                                    np.column_stack([p[1:, :-1].ravel(), p[:-1, 1:].ravel()])])
+        springs = np.concatenate([lines, diagonals])
+        types = np.concatenate([np.full(len(lines), SpringType.REGULAR),
+                                np.full(len(diagonals), SpringType.FACE)])
+        weight_x = np.where((np.arange(nx + 1) == 0) | (np.arange(nx + 1) == nx), 0.5, 1.0)
+        weight_z = np.where((np.arange(nz + 1) == 0) | (np.arange(nz + 1) == nz), 0.5, 1.0)
+        masses = np.outer(weight_x, weight_z).ravel()
+        elements = np.zeros((0, 6), dtype=np.int64)
+        stiffness = np.zeros(0)
+        if bending_stiffness is not None:
+            # Across the line along z at x_i (1 <= i < nx), between z_j and z_j+1 (ends a, b):
+            # the opposite corners of the cells before and after, split along (i, j)-(i + 1,
+            # j + 1): (i - 1, j), (i + 1, j + 1); split along the other diagonal:
+            # (i - 1, j + 1), (i + 1, j).
+            a, b = p[1:-1, :-1].ravel(), p[1:-1, 1:].ravel()
+            along_z = [np.column_stack([p[:-2, :-1].ravel(), a, a, b, b, p[2:, 1:].ravel()]),
+                       np.column_stack([p[:-2, 1:].ravel(), a, a, b, b, p[2:, :-1].ravel()])]
+            # Across the line along x at z_j (1 <= j < nz), between x_i and x_i+1: (i, j - 1),
+            # (i + 1, j + 1); and (i + 1, j - 1), (i, j + 1).
+            a, b = p[:-1, 1:-1].ravel(), p[1:, 1:-1].ravel()
+            along_x = [np.column_stack([p[:-1, :-2].ravel(), a, a, b, b, p[1:, 2:].ravel()]),
+                       np.column_stack([p[1:, :-2].ravel(), a, a, b, b, p[:-1, 2:].ravel()])]
+            elements = np.concatenate(along_z + along_x)
+            count_z, count_x = 2 * len(along_z[0]), 2 * len(along_x[0])
+            stiffness = np.concatenate([np.full(count_z, bending_stiffness * hz / (4 * hx)),
+                                        np.full(count_x, bending_stiffness * hx / (4 * hz))])
+        return cls(positions, springs, types, particle_masses=masses,
+                   dihedral_elements=elements, dihedral_stiffness=stiffness)
+
+
+@dataclass(frozen=True)
+class Rod:
+    """A rope's mechanics as `Body.rope` took them (SI units; None where not given).
+
+    length: m; segments: the number of segments; radius: m; youngs_modulus, shear_modulus:
+    Pa; density: kg/m^3; stretch_stiffness: E A in N; bending_stiffness: E I in N m^2;
+    twisting_stiffness: G J in N m^2.
+    """
+
+    length: float
+    segments: int
+    radius: float | None = None
+    youngs_modulus: float | None = None
+    shear_modulus: float | None = None
+    density: float | None = None
+    stretch_stiffness: float | None = None
+    bending_stiffness: float | None = None
+    twisting_stiffness: float | None = None
+
+    @classmethod
+    def from_parameters(cls, length, segments, radius, youngs_modulus, shear_modulus, density,
+                        stretch_stiffness, bending_stiffness, twisting_stiffness) -> "Rod":
+        """The Rod of Body.rope's arguments, each checked (a ValueError names the culprit)."""
+        if radius is None:
+            for name, value in (("youngs_modulus", youngs_modulus),
+                                ("shear_modulus", shear_modulus), ("density", density)):
+                if value is not None:
+                    raise ValueError(f"{name} needs a radius (the cross-section it acts on)")
+        else:
+            radius = check_range("radius", radius, *RADIUS_RANGE, True, True)
+        if youngs_modulus is not None:
+            youngs_modulus = check_range("youngs_modulus", youngs_modulus, *MODULUS_RANGE,
+                                         True, True)
+            for name, value in (("stretch_stiffness", stretch_stiffness),
+                                ("bending_stiffness", bending_stiffness)):
+                if value is not None:
+                    raise ValueError(f"give youngs_modulus (with radius) or {name}, not both")
+            area = np.pi * radius ** 2
+            stretch_stiffness = _derived("stretch_stiffness", "E pi r^2",
+                                         youngs_modulus * area, STRETCH_STIFFNESS_RANGE)
+            bending_stiffness = _derived("bending_stiffness", "E pi r^4 / 4",
+                                         youngs_modulus * area * radius ** 2 / 4,
+                                         ROD_STIFFNESS_RANGE)
+        else:
+            if stretch_stiffness is not None:
+                stretch_stiffness = check_range("stretch_stiffness", stretch_stiffness,
+                                                *STRETCH_STIFFNESS_RANGE, True, True)
+            if bending_stiffness is not None:
+                bending_stiffness = check_range("bending_stiffness", bending_stiffness,
+                                                *ROD_STIFFNESS_RANGE, True, True)
+        if shear_modulus is not None:
+            shear_modulus = check_range("shear_modulus", shear_modulus, *MODULUS_RANGE, True,
+                                        True)
+            if twisting_stiffness is not None:
+                raise ValueError("give shear_modulus (with radius) or twisting_stiffness, not "
+                                 "both")
+            twisting_stiffness = _derived("twisting_stiffness", "G pi r^4 / 2",
+                                          shear_modulus * np.pi * radius ** 4 / 2,
+                                          ROD_STIFFNESS_RANGE)
+        elif twisting_stiffness is not None:
+            twisting_stiffness = check_range("twisting_stiffness", twisting_stiffness,
+                                             *ROD_STIFFNESS_RANGE, True, True)
+        if density is not None:
+            density = check_range("density", density, *DENSITY_RANGE, True, True)
+        return cls(length, segments, radius, youngs_modulus, shear_modulus, density,
+                   stretch_stiffness, bending_stiffness, twisting_stiffness)
+
+    @property
+    def segment_length(self) -> float:
+        """l = length / segments, in m."""
+        return self.length / self.segments
+
+    @property
+    def spring_constant(self) -> float | None:
+        """k_regular = E A / l of the stretch springs in N/m (None without E A)."""
+        if self.stretch_stiffness is None:
+            return None
+        return self.stretch_stiffness / self.segment_length
+
+    @property
+    def segment_mass(self) -> float | None:
+        """rho A l, the mass of one segment in kg (None without density): PhysicsParams'
+        mass for the rope's relative particle masses (1 inside, 1/2 at the ends; with twist
+        1/2, 1/4 at the ends, and 1/4 for each ghost)."""
+        if self.density is None:
+            return None
+        return self.density * np.pi * self.radius ** 2 * self.segment_length
+
+    @property
+    def hinge_stiffness(self) -> float | None:
+        """K = E I / (2 l) in N m, the bending constant of an interior hinge (None without
+        E I)."""
+        if self.bending_stiffness is None:
+            return None
+        return self.bending_stiffness / (2.0 * self.segment_length)
+
+    @property
+    def twist_stiffness(self) -> float | None:
+        """K = G J / (4 l) in N m, the constant of each of an interior particle's two twist
+        elements (None without G J)."""
+        if self.twisting_stiffness is None:
+            return None
+        return self.twisting_stiffness / (4.0 * self.segment_length)
+
+    @property
+    def centerline(self) -> np.ndarray:
+        """(segments + 1,) the rope's particles along its axis, from its origin."""
+        return np.arange(self.segments + 1)
+
+    @property
+    def ghosts(self) -> np.ndarray:
+        """(segments, 2) the ghost particles of each segment: the tip of its material frame's
+        director and its opposite; (0, 2) without a twisting stiffness."""
+        if self.twisting_stiffness is None:
+            return np.zeros((0, 2), dtype=np.int64)
+        n = self.segments
+        return np.column_stack([np.arange(n + 1, 2 * n + 1), np.arange(2 * n + 1, 3 * n + 1)])
+
+    def params(self, **changes) -> PhysicsParams:
+        """PhysicsParams with k_regular = E A / l and mass = rho A l where this rod has them,
+        then `changes` (any PhysicsParams field)."""
+        values = {}
+        if self.spring_constant is not None:
+            values["k_regular"] = self.spring_constant
+        if self.segment_mass is not None:
+            values["mass"] = self.segment_mass
+        return PhysicsParams(**{**values, **changes})
+
+
+def _derived(name: str, formula: str, value: float, allowed: tuple[float, float]) -> float:
+    """A stiffness derived from a modulus and a radius, or a ValueError naming it."""
+    if not allowed[0] <= value <= allowed[1]:
+        raise ValueError(f"{name} = {formula} = {value:g} must be in [{allowed[0]:g}, "
+                         f"{allowed[1]:g}]: change youngs_modulus or radius")
+    return float(value)
+
+
+def _dihedrals(elements, stiffness, positions: np.ndarray, components: np.ndarray):
+    """The (D, 6) dihedral elements and their (D,) constants, checked, or a ValueError."""
+    elements = _index_array("dihedral_elements", elements, 6, positions.shape[0])
+    array = np.asarray(stiffness)
+    if array.dtype.kind not in "fiu" or array.reshape(-1).shape != (len(elements),):
+        raise ValueError(f"dihedral_stiffness must be ({len(elements)},) real numbers, one per "
+                         f"element, got {array.shape} of {array.dtype}")
+    array = array.reshape(-1).astype(np.float64)
+    if not ((array >= 0.0) & (array <= MAX_HINGE_STIFFNESS)).all():
+        raise ValueError(f"dihedral_stiffness must be in [0, {MAX_HINGE_STIFFNESS:g}] N m")
+    if len(elements):
+        p1, p4 = positions[elements[:, 0]], positions[elements[:, 5]]
+        p2 = 0.5 * (positions[elements[:, 1]] + positions[elements[:, 2]])
+        p3 = 0.5 * (positions[elements[:, 3]] + positions[elements[:, 4]])
+        g = p2 - p3
+        a, b = np.cross(p1 - p2, g), np.cross(p3 - p4, g)
+        scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+        if not (scale > 0).all():
+            raise ValueError("dihedral_elements must span two planes at rest (no three of "
+                             "their points in a line)")
+        sine = np.einsum("dj,dj->d", np.cross(b, a), g) / np.linalg.norm(g, axis=1)
+        if (np.abs(np.arctan2(sine, np.einsum("dj,dj->d", a, b))) > 1e-9).any():
+            raise ValueError("dihedral_elements must be flat at rest, their outer points on "
+                             "opposite sides of the axis (fold 0)")
+        if (components[elements] != components[elements[:, :1]]).any():
+            raise ValueError("dihedral_elements must join particles of one component")
+    return elements, array
+
+
+def _rod_hinges(hinges, stiffness, positions: np.ndarray, components: np.ndarray):
+    """The (H, 3) rod hinges and their (H,) bending constants, checked, or a ValueError."""
+    n = positions.shape[0]
+    hinges = _index_array("rod_hinges", hinges, 3, n)
+    array = np.asarray(stiffness)
+    if array.dtype.kind not in "fiu" or array.reshape(-1).shape != (len(hinges),):
+        raise ValueError(f"rod_hinge_stiffness must be ({len(hinges)},) real numbers, one per "
+                         f"hinge, got {array.shape} of {array.dtype}")
+    array = array.reshape(-1).astype(np.float64)
+    if not ((array >= 0.0) & (array <= MAX_HINGE_STIFFNESS)).all():
+        raise ValueError(f"rod_hinge_stiffness must be in [0, {MAX_HINGE_STIFFNESS:g}] N m")
+    if len(hinges):
+        a = positions[hinges[:, 1]] - positions[hinges[:, 0]]
+        b = positions[hinges[:, 2]] - positions[hinges[:, 1]]
+        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        if not ((la > 0) & (lb > 0)).all():
+            raise ValueError("rod_hinges must join particles at different positions")
+        bent = np.linalg.norm(np.cross(a, b), axis=1) > 1e-9 * la * lb
+        if (bent | (np.einsum("hj,hj->h", a, b) <= 0)).any():
+            raise ValueError("rod_hinges must be straight at rest (the bending law has no rest "
+                             "curvature)")
+        if (components[hinges] != components[hinges[:, :1]]).any():
+            raise ValueError("rod_hinges must join particles of one component")
+    return hinges, array
 
 
 def _overlap(body: Body, other: Body) -> bool:

@@ -14,7 +14,8 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
                the current rest length (m) of each actuated spring and its inverse
     topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
-                members, member_start, edges, edge_start, nodes, node_start)
+                members, member_start, edges, edge_start, nodes, node_start, hinges,
+                hinge_stiffness, dihedrals, dihedral_stiffness)
                springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
                rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
                for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1;
@@ -25,7 +26,10 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                edges: (E, 2) the outer faces' edges, component by component (edge_start);
                nodes (M, 3), node_start (3, K + 1): each component's bounding-box trees over
                its triangles, edges and particles (contact.scene_trees), whose order those
-               arrays follow
+               arrays follow;
+               hinges: (H, 3) rod hinges, hinge_stiffness: (H,) N m, or a 2-D empty array
+               for a body without (stages/bending.py); dihedrals: (D, 6) fold elements,
+               dihedral_stiffness: (D,) N m, or a 2-D empty array (stages/dihedral.py)
     buffers  = (work, spr, scratch, contact, unstable, time, boxes, contact_function)
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
