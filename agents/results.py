@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from agents.config import bundled_configs, load_config
-from agents.heuristics import (GAITS, LandingSchedule, best_constant_stiffness,
-                               episode_returns, hold_height_pd, jump_pulse, muscles_at_rest,
-                               periodic_gait, random_policy)
+from agents.heuristics import (GAITS, LandingSchedule, RopeReachController,
+                               best_constant_stiffness, episode_returns, hold_height_pd,
+                               jump_pulse, muscles_at_rest, periodic_gait, random_policy)
 from agents.train import _parse_override
 
 TASKS = {
@@ -38,6 +38,7 @@ TASKS = {
     "msenv/Jumper-v0": ("ppo_jumper",),
     "msenv/Carrier-v0": ("ppo_carrier",),
     "msenv/Pusher-v0": ("ppo_pusher",),
+    "msenv/RopeReach-v0": ("ppo_rope_reach",),
 }
 """each task's learned configs (configs/<name>.yaml)"""
 MUSCLES = {"msenv/Walker-v0": 5, "msenv/Jumper-v0": 4, "msenv/Carrier-v0": 5,
@@ -72,6 +73,14 @@ def heuristic_rows(env_id: str) -> list[dict]:
             returns, success = episode_returns(jump_pulse(), EVAL_SEEDS, env_id)
             rows.append(_row("contract-then-extend pulse (heuristic)", returns, success,
                              "agents.heuristics.jump_pulse"))
+    elif env_id == "msenv/RopeReach-v0":
+        # the held end's velocity: zero actions keep it still (the rope hangs where it starts)
+        returns, success = episode_returns(muscles_at_rest(3), EVAL_SEEDS, env_id)
+        rows.append(_row("still (zero actions)", returns, success,
+                         "agents.heuristics.muscles_at_rest(3)"))
+        returns, success = episode_returns(RopeReachController(), EVAL_SEEDS, env_id)
+        rows.append(_row("scripted controller (heuristic)", returns, success,
+                         "agents.heuristics.RopeReachController"))
     elif env_id == "msenv/HoldHeight-v0":
         returns, success = episode_returns(hold_height_pd, EVAL_SEEDS, env_id)
         rows.append(_row("PD controller (heuristic)", returns, success,
