@@ -13,7 +13,20 @@ CONFIGS = sorted(Path(__file__).resolve().parents[2].joinpath("configs").glob("*
 def test_there_are_ppo_and_sac_configs_for_both_tasks_and_ppo_for_the_robots():
     names = {path.stem for path in CONFIGS}
     assert {"ppo_hold_height", "sac_hold_height", "ppo_soft_landing", "sac_soft_landing",
-            "ppo_walker", "ppo_jumper", "ppo_carrier", "ppo_pusher"} <= names
+            "ppo_walker", "ppo_jumper", "ppo_carrier", "ppo_pusher", "ppo_rope_reach"} <= names
+
+
+def test_every_registered_task_has_a_results_table_with_its_configs():
+    import gymnasium as gym
+
+    import msenv  # noqa: F401  (registers the ids)
+    from agents.results import TASKS
+
+    assert set(TASKS) == {env_id for env_id in gym.registry if env_id.startswith("msenv/")}
+    for env_id, names in TASKS.items():
+        assert names[0].startswith("ppo_")
+        for name in names:
+            assert load_config(CONFIGS[0].with_name(f"{name}.yaml")).env.id == env_id
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
