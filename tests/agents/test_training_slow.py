@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from agents.config import load_config
-from agents.heuristics import best_constant_stiffness, episode_returns, hold_height_pd
+from agents.heuristics import (RopeReachController, best_constant_stiffness, episode_returns,
+                               hold_height_pd)
 from agents.train import train
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -31,6 +32,16 @@ def test_ppo_beats_the_best_constant_stiffness_on_soft_landing(tmp_path):
                                   config.env.id)
     assert result["mean_return"] > constant.mean() + 0.5
     assert result["train_wall_s"] < 20 * 60
+
+
+def test_ppo_beats_the_scripted_controller_on_rope_reach(tmp_path):
+    config = load_config(CONFIGS / "ppo_rope_reach.yaml")
+    result = train(config, tmp_path / "run", progress_bar=False, gif=False)
+    seeds = range(config.eval.seed, config.eval.seed + config.eval.episodes)
+    scripted, success = episode_returns(RopeReachController(), seeds, config.env.id)
+    assert result["success_rate"] >= success.mean()
+    assert result["mean_return"] > scripted.mean()
+    assert result["train_wall_s"] < 15 * 60
 
 
 def test_rllib_ppo_reaches_the_pd_controllers_success_rate_on_hold_height(tmp_path):
