@@ -4,6 +4,8 @@
     python -m agents.results --skip-train     # only re-evaluate existing run directories
     python -m agents.results --ray            # the trainings as Ray Tune trials (one CPU each)
     python -m agents.results --task msenv/Walker-v0   # one task; the others' tables are kept
+    python -m agents.results --task msenv/HoldHeight-v0 --config sac_hold_height
+                                              # one config; the task's other rows are kept
 
 With --ray every (config, seed) training is one trial of Ray Tune, on a local Ray instance, or
 on the cluster at RAY_ADDRESS when that is set; each trial's run directory comes back through
@@ -12,7 +14,8 @@ Tune's storage (--storage: on a cluster a path that every node mounts, or a buck
 
 Every row is scored on the same 100 evaluation episodes (seeds 10000-10099, disjoint from
 training); a learned row pools its 3 training seeds (300 episodes). Writes results/results.md,
-results/results.json and results/curves.png (results/curves-<tasks>.png for some tasks).
+results/results.json and results/curves.png (results/curves-<tasks>.png for some tasks,
+results/curves-<tasks>-<algos>.png for some configs of theirs).
 """
 
 from __future__ import annotations
@@ -179,6 +182,17 @@ def _trial(params: dict) -> None:
                     checkpoint=tune.Checkpoint.from_directory(str(run_dir)))
 
 
+def kept_row(config_name: str, previous: list[dict]) -> dict:
+    """The row of `config_name` in a task's previous table (the rows of results.json), for a
+    run that trains and scores other configs of the task (--config)."""
+    command = f"msenv-train configs/{config_name}.yaml --seed S"
+    for row in previous:
+        if row.get("command") == command:
+            return row
+    raise SystemExit(f"agents.results: no previous row of {config_name} in results.json to "
+                     f"keep; run it too (--config {config_name})")
+
+
 def markdown(rows: list[dict]) -> str:
     lines = ["| policy | return (mean ± std) | success | train (min, mean per seed) |",
              "|---|---|---|---|"]
@@ -203,7 +217,8 @@ def plot_curves(run_dirs: dict, path: Path) -> None:
         axes.set_visible(False)
     panels = np.atleast_1d(panels)
     for axes, (env_id, by_config) in zip(panels.ravel(), run_dirs.items()):
-        for color, (config_name, dirs) in zip(("C0", "C1"), by_config.items()):
+        for config_name, dirs in by_config.items():
+            color = f"C{TASKS[env_id].index(config_name)}"  # PPO's and SAC's, in every figure
             for k, run_dir in enumerate(dirs):
                 history = json.loads((run_dir / "evaluations.json").read_text())
                 if history:
@@ -229,6 +244,10 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--task", choices=list(TASKS), action="append",
                         help="only this task (repeatable)")
+    parser.add_argument("--config", choices=[name for names in TASKS.values() for name in names],
+                        action="append", help="of the learned rows, train and score only this "
+                        "config's (repeatable); the task's other learned rows are kept from "
+                        "results.json")
     parser.add_argument("--set", type=_parse_override, action="append", default=[],
                         metavar="KEY=VALUE",
                         help="override a config key of every training, e.g. total_timesteps=50000")
@@ -239,6 +258,8 @@ def main(argv=None) -> None:
     parser.add_argument("--num-cpus", type=int,
                         help="with --ray: CPUs of the local Ray instance (default every core)")
     args = parser.parse_args(argv)
+    if args.task is None and args.config:  # the tasks of the configs asked for
+        args.task = [env_id for env_id, names in TASKS.items() if set(names) & set(args.config)]
     args.out.mkdir(parents=True, exist_ok=True)
     train = not args.skip_train
     if args.ray:
@@ -248,7 +269,7 @@ def main(argv=None) -> None:
             parser.error("--ray needs Ray Tune: pip install \"msenv[rllib]\"")
     if args.ray and train:
         jobs = [(name, seed) for env_id in args.task or TASKS for name in TASKS[env_id]
-                for seed in args.seeds]
+                if not args.config or name in args.config for seed in args.seeds]
         train_on_ray(jobs, args.runs, dict(args.set), storage=args.storage,
                      num_cpus=args.num_cpus)
         train = False  # trained: the tables are scored from the run directories
@@ -261,6 +282,9 @@ def main(argv=None) -> None:
         rows = heuristic_rows(env_id)
         run_dirs[env_id] = {}
         for config_name in TASKS[env_id]:
+            if args.config and config_name not in args.config:
+                rows.append(kept_row(config_name, tables.get(env_id, [])))
+                continue
             row, dirs = learned_row(config_name, args.seeds, args.runs, train, dict(args.set))
             rows.append(row)
             run_dirs[env_id][config_name] = dirs
@@ -273,7 +297,12 @@ def main(argv=None) -> None:
     # The curves of this run's tasks: all of them in curves.png, some in a figure of their own
     # (so that a run of some tasks leaves the figure of the others).
     names = [env_id.split("/")[1].removesuffix("-v0").lower() for env_id in run_dirs]
-    figure = ("curves.png" if set(run_dirs) == set(TASKS)
+    every_config = all(set(by_config) == set(TASKS[env_id])
+                       for env_id, by_config in run_dirs.items())
+    if not every_config:  # the figure of some configs: named by their algorithms too
+        names += sorted({name.split("_")[0] for by_config in run_dirs.values()
+                         for name in by_config})
+    figure = ("curves.png" if set(run_dirs) == set(TASKS) and every_config
               else f"curves-{'-'.join(names)}.png")
     plot_curves(run_dirs, args.out / figure)
     print(f"wrote {args.out}/results.md, results.json, {figure}")
