@@ -190,9 +190,10 @@ def _widen(boxes, box, nb, b0, m, reach):
     slack) and twice TOLERANCE times its largest extent (a triangle's corners reach
     TOLERANCE (2 q_i - q_j - q_k) past it): all that its faces' prisms can push outwards and
     its edges can touch, unless a face is turned so far (a body crushed inside out) that the
-    band behind it leaves the box (widening by the band too cost a pile of 16 bodies 1.8x its
-    contact time). A pair culled in a single run but evaluated in a batch, because another env
-    of its chunk touches, would step that env unlike its single run."""
+    band behind it leaves the box: padding by the band as well made piles of bodies much
+    slower in contact (the git log has the figure). A pair culled in a single run but evaluated in
+    a batch, because another env of its chunk touches, would step that env unlike its single
+    run."""
     r = row(box, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
