@@ -9,7 +9,7 @@ from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
 from msenv.physics.kernels.layout import W_FORCE
-from msenv.physics.kernels.stages.contact import contact_function
+from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, contact_functions
 from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -193,8 +193,8 @@ class Simulator:
         rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
                                    len(self._nodes))
         boxes = np.zeros(sum(rows) * p) if count > 1 else np.zeros((0, 0))
-        # The address of the compiled contact stage, a scene's, set by its first step.
-        self._contact_function = np.zeros(1, dtype=np.uint64)
+        # The addresses of the compiled contact stage, a scene's, set by its first step.
+        self._contact_function = np.zeros(NUM_FUNCTIONS, dtype=np.uint64)
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
                    self._store_unstable, self._store_time, boxes, self._contact_function)
         self._kernel_args = (state, bodies, topology, self._prm, buffers)
@@ -514,8 +514,9 @@ class Simulator:
             state, _, topology, prm, buffers = self._kernel_args
             if self._contact_function[0] == 0 and buffers[6].ndim == 1:
                 with kernels.compile_notice():
-                    self._contact_function[0] = contact_function(
-                        state, topology, prm, buffers[0][W_FORCE], buffers[6])
+                    self._contact_function[:] = contact_functions(
+                        state, topology, prm, buffers[0][W_FORCE], buffers[6],
+                        self._contact_function)
             compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1

@@ -104,7 +104,21 @@ def test_a_scene_kernel_calls_the_contact_stage_compiled_on_its_own():
     llvm = _fresh_llvm(chunk, (*sim._kernel_args, 1, 0, 1))
     defined = re.findall(r'^define [^@]*@"?([^"(]+)', llvm, re.MULTILINE)
     assert any("_explicit_substep" in name for name in defined)  # its callees are linked in
-    assert not any("add_contact" in name or "_face_contacts" in name for name in defined)
+    assert not any("add_contact" in name or "face_walk" in name for name in defined)
+
+
+def test_the_contact_stage_calls_its_walks_compiled_on_their_own():
+    # Linked in, the walks' code (most of contact's) was optimized once more in add_contact.
+    _stacked_cubes()
+    signature = next(iter(contact.add_contact.overloads))
+    options = {**contact.add_contact.targetoptions, "cache": False}
+    options.pop("nopython", None)
+    copy = njit(**options)(contact.add_contact.py_func)
+    copy.compile(signature)
+    defined = re.findall(r'^define [^@]*@"?([^"(]+)', copy.inspect_llvm(signature), re.MULTILINE)
+    assert any("_prism_box" in name for name in defined)  # its small callees are linked in
+    assert not any("walk" in name or "_face_forces" in name or "_edge_forces" in name
+                   for name in defined)
 
 
 def test_a_kernel_calling_contact_with_other_types_than_it_was_compiled_for_does_not_compile():

@@ -35,8 +35,9 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
                floor force record; unstable: (P,) bool; time: (P,) s; boxes: the contact
                stage's flat buffer (contact.buffer_rows), or a 2-D empty array for a single
-               body, whose kernels then leave the contact stage out; contact_function: (1,)
-               uint64, the compiled contact stage's address (contact.contact_function)
+               body, whose kernels then leave the contact stage out; contact_function:
+               (contact.NUM_FUNCTIONS,) uint64, the addresses of the compiled contact stage
+               and its walks (contact.contact_functions)
 and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
 number.
 """

@@ -39,11 +39,10 @@ self-contact of one component.
 from __future__ import annotations
 
 import numpy as np
-from llvmlite import ir
-from numba import errors, njit, typeof, types, uint64
-from numba.core import cgutils
-from numba.core.callconv import excinfo_t
-from numba.extending import intrinsic, overload
+from numba import int64, njit, typeof, types, uint64
+from numba.extending import overload
+
+from msenv.physics.kernels.addresses import ADDRESSED, address_of, call_at
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
                                           CONTACT_MU, DISTINCT, FRICTION_V, JIT, row)
@@ -210,13 +209,14 @@ def _widen(boxes, box, nb, b0, m, reach):
 
 @njit(**DISTINCT)
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
-    """Box `box` = the union of boxes first..last - 1, and of itself if `keep`."""
+    """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
+    int64 argument, not a literal bool, of which numba would compile one copy for each)."""
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     r = row(box, nb, b0)
     for k in range(first, last):
         s = row(k, nb, b0)
-        if k == first and not keep:
+        if k == first and keep == 0:
             for b in range(m):
                 lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
                 hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
@@ -238,13 +238,13 @@ def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
         skip = nodes[i, 2]
         if skip == i + 1:  # a leaf
             _box_union(boxes, node_box + i, item_box + nodes[i, 0], item_box + nodes[i, 1],
-                       nb, b0, m, False)
+                       nb, b0, m, int64(0))
         else:
             # children i + 1 and nodes[i + 1, 2] (the rows between hold the first's subtree)
             _box_union(boxes, node_box + i, node_box + i + 1, node_box + i + 2, nb, b0, m,
-                       False)
+                       int64(0))
             _box_union(boxes, node_box + i, node_box + nodes[i + 1, 2],
-                       node_box + nodes[i + 1, 2] + 1, nb, b0, m, True)
+                       node_box + nodes[i + 1, 2] + 1, nb, b0, m, int64(1))
 
 
 @njit(inline="always", **JIT)
@@ -508,96 +508,121 @@ def _face_forces(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, 
     return touching
 
 
-@njit(**JIT)
-def _edge_contacts(x, v, f, edges, first, last, leaf_box, nodes, first_node, last_node,
-                   node_box, boxes, spill, edge_box, nb, b0, m, kc, cc, mu, eps2, margin):
-    """The edge pushes between edges first..last - 1 (a leaf of their component's tree, box
-    leaf_box) and another component's edges, found by walking that component's tree down to
-    the leaves whose boxes come within margin of theirs in some env."""
-    i = first_node
-    while i < last_node:
-        if _boxes_apart(boxes, leaf_box, node_box + i, nb, b0, m, margin):
-            i = nodes[i, 2]
+@njit(inline="always", **JIT)
+def _laws(prm):
+    """The contact law's constants: kc, cc, mu, eps^2, margin, band."""
+    return (prm[CONTACT_K], prm[CONTACT_C], prm[CONTACT_MU], prm[FRICTION_V] * prm[FRICTION_V],
+            prm[CONTACT_MARGIN], prm[CONTACT_BAND])
+
+
+@njit(inline="always", **JIT)
+def _box_rows(topology):
+    """The first box rows of the triangles, the edges and the tree nodes (see LOW_X)."""
+    base = topology[9].shape[0] - 1  # after the components'
+    edge_box = base + topology[6].shape[0]
+    return base, edge_box, edge_box + topology[10].shape[0]
+
+
+@njit(**JIT, **ADDRESSED)
+def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
+    """The pushes between component a's particles and component c's triangles (their boxes
+    and frames as add_contact left them): each leaf of a's particle tree walks c's triangle
+    tree down to the leaves whose boxes meet its own in some env."""
+    x, v = state[0], state[1]
+    triangles, members, nodes, node_start = topology[6], topology[8], topology[12], topology[13]
+    kc, cc, mu, eps2, margin, band = _laws(prm)
+    base, _, node_box = _box_rows(topology)
+    m = uint64(b1 - b0)
+    boxes, frames, spill = buffer[:FRAMES], buffer[FRAMES:SPILL], buffer[SPILL:]
+    for leaf in range(node_start[2, a], node_start[2, a + 1]):
+        if nodes[leaf, 2] != leaf + 1:  # only the leaves' boxes are set
             continue
-        if nodes[i, 2] == i + 1:
-            for e in range(first, last):
-                if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
-                    continue
-                rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
-                for g in range(nodes[i, 0], nodes[i, 1]):
-                    if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
+        i = node_start[0, c]
+        while i < node_start[0, c + 1]:
+            if _boxes_apart(boxes, node_box + leaf, node_box + i, nb, b0, m, 0.0):
+                i = nodes[i, 2]  # past its subtree
+                continue
+            if nodes[i, 2] == i + 1:  # a leaf
+                for k in range(nodes[leaf, 0], nodes[leaf, 1]):
+                    px = row(3 * members[k], nb, b0)
+                    py, pz = px + uint64(nb), px + uint64(2 * nb)
+                    if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
                         continue
-                    rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
-                    if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
-                        _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu,
-                                     eps2, margin)
-                        _add_spill(f, spill, rp0, rp1, rq0, rq1, nb, b0, m)
-        i += 1
+                    for t in range(nodes[i, 0], nodes[i, 1]):
+                        if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                            continue
+                        second = triangles[t, 3]
+                        r0 = row(3 * triangles[t, 0], nb, b0)
+                        r1 = row(3 * triangles[t, 1], nb, b0)
+                        r2 = row(3 * triangles[t, 2], nb, b0)
+                        fr = row(t, nb, b0)
+                        if _face_forces(x, v, frames, spill, px, r0, r1, r2, fr, nb, b0, m, kc,
+                                        cc, mu, eps2, margin, band, second) > 0:
+                            _add_spill(f, spill, px, r0, r1, r2, nb, b0, m)
+            i += 1  # into its first child, or (a leaf) past it
 
 
-@njit(**JIT)
-def _face_contacts(x, v, f, triangles, members, first, last, leaf_box, nodes, first_node,
-                   last_node, node_box, boxes, frames, spill, base, nb, b0, m, kc, cc, mu, eps2,
-                   margin, band):
-    """The pushes between the particles members[first:last] (a leaf of their component's
-    tree, box leaf_box) and another component's triangles, found by walking that component's
-    tree down to the leaves whose boxes meet the particles' in some env."""
-    i = first_node
-    while i < last_node:
-        if _boxes_apart(boxes, leaf_box, node_box + i, nb, b0, m, 0.0):
-            i = nodes[i, 2]  # past its subtree
+@njit(**JIT, **ADDRESSED)
+def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
+    """The pushes between component a's edges and component c's: each leaf of a's edge tree
+    walks c's down to the leaves whose boxes come within margin of its own in some env."""
+    x, v = state[0], state[1]
+    edges, nodes, node_start = topology[10], topology[12], topology[13]
+    kc, cc, mu, eps2, margin, _ = _laws(prm)
+    _, edge_box, node_box = _box_rows(topology)
+    m = uint64(b1 - b0)
+    boxes, spill = buffer[:FRAMES], buffer[SPILL:]
+    for leaf in range(node_start[1, a], node_start[1, a + 1]):
+        if nodes[leaf, 2] != leaf + 1:
             continue
-        if nodes[i, 2] == i + 1:  # a leaf
-            for k in range(first, last):
-                px = row(3 * members[k], nb, b0)
-                py, pz = px + uint64(nb), px + uint64(2 * nb)
-                if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
-                    continue
-                for t in range(nodes[i, 0], nodes[i, 1]):
-                    if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
+        i = node_start[1, c]
+        while i < node_start[1, c + 1]:
+            if _boxes_apart(boxes, node_box + leaf, node_box + i, nb, b0, m, margin):
+                i = nodes[i, 2]
+                continue
+            if nodes[i, 2] == i + 1:
+                for e in range(nodes[leaf, 0], nodes[leaf, 1]):
+                    if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
                         continue
-                    second = triangles[t, 3]
-                    r0 = row(3 * triangles[t, 0], nb, b0)
-                    r1 = row(3 * triangles[t, 1], nb, b0)
-                    r2 = row(3 * triangles[t, 2], nb, b0)
-                    fr = row(t, nb, b0)
-                    if _face_forces(x, v, frames, spill, px, r0, r1, r2, fr, nb, b0, m, kc, cc,
-                                    mu, eps2, margin, band, second) > 0:
-                        _add_spill(f, spill, px, r0, r1, r2, nb, b0, m)
-        i += 1  # into its first child, or (a leaf) past it
+                    rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
+                    for g in range(nodes[i, 0], nodes[i, 1]):
+                        if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
+                            continue
+                        rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
+                        if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
+                            _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc,
+                                         mu, eps2, margin)
+                            _add_spill(f, spill, rp0, rp1, rq0, rq1, nb, b0, m)
+            i += 1
 
 
-@njit(**DISTINCT)
-def add_contact(state, topology, prm, nb, b0, b1, f, buffer):
-    """f += the contact forces between the components of bodies b0..b1. boxes: the contact
+_call_face_walk = call_at(face_walk)
+_call_edge_walk = call_at(edge_walk)
+
+
+@njit(**DISTINCT, **ADDRESSED)
+def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
+    """f += the contact forces between the components of bodies b0..b1. buffer: the contact
     buffer (NUM_ARRAYS flat arrays, see above): bounding boxes of the K components, T
     triangles, E edges and the trees' nodes, the triangles' frames, all recomputed here (a
     component's triangles, edges and trees only while another component is near), and the
-    spill arrays."""
-    x, v, ext = state
+    spill arrays. function: the addresses of (add_contact,) face_walk and edge_walk, which it
+    calls for each pair of components that are near."""
+    x = state[0]
     triangles, triangle_start, members, member_start = (topology[6], topology[7], topology[8],
                                                         topology[9])
     edges, edge_start = topology[10], topology[11]
     nodes, node_start = topology[12], topology[13]
-    triangle_node_start, edge_node_start, particle_node_start = (node_start[0], node_start[1],
-                                                                 node_start[2])
     num_components = member_start.shape[0] - 1
     if num_components < 2:
         return
     m = uint64(b1 - b0)
-    kc, cc, mu = prm[CONTACT_K], prm[CONTACT_C], prm[CONTACT_MU]
-    eps2 = prm[FRICTION_V] * prm[FRICTION_V]
-    band = prm[CONTACT_BAND]
-    margin = prm[CONTACT_MARGIN]
-    boxes, frames, spill = buffer[:FRAMES], buffer[FRAMES:SPILL], buffer[SPILL:]
+    margin, band = prm[CONTACT_MARGIN], prm[CONTACT_BAND]
+    boxes, frames = buffer[:FRAMES], buffer[FRAMES:SPILL]
+    base, edge_box, node_box = _box_rows(topology)
     for c in range(num_components):
         _bounds(x, members, member_start[c], member_start[c + 1], nb, b0, m, boxes, c)
         _widen(boxes, c, nb, b0, m, margin + 1e-3 * margin)
-    # Box rows: components, triangles (their prisms), edges, then the nodes of the triangle,
-    # edge and particle trees.
-    base = num_components
-    edge_box = base + triangles.shape[0]
-    node_box = edge_box + edges.shape[0]
     for c in range(num_components):
         near = False  # another component's box meets this one's in some env of the chunk
         for a in range(num_components):
@@ -607,12 +632,12 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer):
         for t in range(triangle_start[c], triangle_start[c + 1]):
             _prism_box(x, triangles[t], boxes, base + t, frames, t, nb, b0, m, margin, band)
         for e in range(edge_start[c], edge_start[c + 1]):
-            _bounds(x, edges[e], 0, 2, nb, b0, m, boxes, edge_box + e)
-        _refit(nodes, triangle_node_start[c], triangle_node_start[c + 1], node_box, base, boxes,
-               nb, b0, m)
-        _refit(nodes, edge_node_start[c], edge_node_start[c + 1], node_box, edge_box, boxes, nb,
+            # int64: numba would compile one more _bounds for the literals 0 and 2
+            _bounds(x, edges[e], int64(0), int64(2), nb, b0, m, boxes, edge_box + e)
+        _refit(nodes, node_start[0, c], node_start[0, c + 1], node_box, base, boxes, nb, b0, m)
+        _refit(nodes, node_start[1, c], node_start[1, c + 1], node_box, edge_box, boxes, nb,
                b0, m)
-        for i in range(particle_node_start[c], particle_node_start[c + 1]):
+        for i in range(node_start[2, c], node_start[2, c + 1]):
             if nodes[i, 2] == i + 1:  # only the leaves' boxes are used
                 _bounds(x, members, nodes[i, 0], nodes[i, 1], nb, b0, m, boxes, node_box + i)
     # Each leaf of one component's particle (and edge) tree against the other's triangle (and
@@ -622,18 +647,8 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer):
             if a == c or _boxes_apart(boxes, a, c, nb, b0, m, 0.0):
                 continue
             if a < c:  # each pair of components' edges once
-                for i in range(edge_node_start[a], edge_node_start[a + 1]):
-                    if nodes[i, 2] == i + 1:
-                        _edge_contacts(x, v, f, edges, nodes[i, 0], nodes[i, 1], node_box + i,
-                                       nodes, edge_node_start[c], edge_node_start[c + 1],
-                                       node_box, boxes, spill, edge_box, nb, b0, m, kc, cc, mu,
-                                       eps2, margin)
-            for i in range(particle_node_start[a], particle_node_start[a + 1]):
-                if nodes[i, 2] == i + 1:
-                    _face_contacts(x, v, f, triangles, members, nodes[i, 0], nodes[i, 1],
-                                   node_box + i, nodes, triangle_node_start[c],
-                                   triangle_node_start[c + 1], node_box, boxes, frames, spill,
-                                   base, nb, b0, m, kc, cc, mu, eps2, margin, band)
+                _call_edge_walk(function[2], (state, topology, prm, nb, b0, b1, f, buffer, a, c))
+            _call_face_walk(function[1], (state, topology, prm, nb, b0, b1, f, buffer, a, c))
 
 
 def contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function):
@@ -642,22 +657,27 @@ def contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function):
     Chosen when the caller compiles, by the type of `boxes`: the Simulator passes the flat
     contact buffer (1-D) for a scene and a 2-D empty array for a single body, whose kernels then never
     compile the contact stage. A scene's kernels call add_contact through its address,
-    function[0] (contact_function), instead of linking its code into theirs: numba optimizes
-    a function's module again, callees included, at every level that links it, and contact is
-    most of a scene's code."""
+    function[0] (contact_functions), and it calls its walks likewise, instead of linking
+    their code into theirs (kernels/addresses.py): contact is most of a scene's code."""
 
 
 @overload(contact_stage, jit_options=DISTINCT)
 def _contact(state, topology, prm, nb, b0, b1, f, boxes, function):
     if isinstance(boxes, types.Array) and boxes.ndim == 1:
         def scene(state, topology, prm, nb, b0, b1, f, boxes, function):
-            _call_add_contact(function[0], state, topology, prm, nb, b0, b1, f,
-                              contact_arrays(boxes, topology, nb))
+            _call_add_contact(function[0], (state, topology, prm, nb, b0, b1, f,
+                                            contact_arrays(boxes, topology, nb), function))
         return scene
 
     def single(state, topology, prm, nb, b0, b1, f, boxes, function):
         pass
     return single
+
+
+_call_add_contact = call_at(add_contact)
+
+NUM_FUNCTIONS = 3
+"""the contact stage's addresses (contact_functions): add_contact, face_walk, edge_walk"""
 
 
 @njit(inline="always", **JIT)
@@ -679,40 +699,14 @@ def contact_arrays(flat, topology, nb):
             flat[w + 10 * nb:w + 11 * nb], flat[w + 11 * nb:w + 12 * nb])
 
 
-def contact_function(state, topology, prm, f, boxes) -> int:
-    """The address of add_contact compiled (or loaded from numba's cache) for these arguments'
-    types, as the kernels pass them (nb, b0 and b1 as int64, the flat contact buffer `boxes`
-    split by contact_arrays). An address holds for this
-    process only: the Simulator asks for it again after a copy or an unpickling."""
-    signature = (typeof(state), typeof(topology), typeof(prm), types.int64, types.int64,
-                 types.int64, typeof(f), types.UniTuple(typeof(boxes), NUM_ARRAYS))
-    add_contact.compile(signature)
-    compiled = add_contact.overloads[signature]
-    return compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
-
-
-@intrinsic
-def _call_add_contact(typingctx, address, state, topology, prm, nb, b0, b1, f, boxes):
-    """add_contact(state, ..., boxes), compiled on its own, called at `address`
-    (contact_function's) with numba's calling convention. The caller compiles only if
-    add_contact was compiled for exactly these types (else the call would be wrong): a
-    TypingError names both."""
-    argtys = (state, topology, prm, nb, b0, b1, f, boxes)
-    if argtys not in add_contact.overloads:
-        raise errors.TypingError(f"add_contact is not compiled for the kernel's argument types "
-                                 f"{argtys} (only for {list(add_contact.overloads)}): the "
-                                 f"Simulator compiles it (contact_function) before the kernel")
-
-    def codegen(context, builder, signature, args):
-        call_conv = context.call_conv
-        function_type = call_conv.get_function_type(types.none, argtys)
-        callee = builder.inttoptr(args[0], function_type.as_pointer())
-        result_type = call_conv.get_return_type(types.none).pointee
-        result = cgutils.alloca_once(builder, result_type)
-        builder.store(cgutils.get_null_value(result_type), result)
-        exception = cgutils.alloca_once(builder, ir.PointerType(excinfo_t))
-        packed = call_conv._get_arg_packer(argtys).as_arguments(builder, args[1:])
-        # add_contact raises nothing (no checks, numpy's error model): its status is ok.
-        builder.call(callee, [result, exception, *packed])
-        return context.get_dummy_value()
-    return types.none(address, *argtys), codegen
+def contact_functions(state, topology, prm, f, boxes, function) -> list[int]:
+    """The addresses of add_contact, face_walk and edge_walk compiled (or loaded from numba's
+    cache) for these arguments' types, as the kernels pass them (nb, b0 and b1 as int64, the
+    flat contact buffer `boxes` split by contact_arrays; function: the (NUM_FUNCTIONS,)
+    uint64 array that will hold the addresses). The walks first: add_contact's call of
+    each compiles only for the types they were compiled for."""
+    common = (typeof(state), typeof(topology), typeof(prm), types.int64, types.int64,
+              types.int64, typeof(f), types.UniTuple(typeof(boxes), NUM_ARRAYS))
+    walks = [address_of(walk, (*common, types.int64, types.int64))
+             for walk in (face_walk, edge_walk)]
+    return [address_of(add_contact, (*common, typeof(function))), *walks]
