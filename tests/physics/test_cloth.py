@@ -1,10 +1,12 @@
 """Cloth (Body.cloth): stretch and shear springs against the lattice's membrane stiffness,
-bending by fold elements against a clamped rod, and a cloth dropped on the floor."""
+bending by fold elements against a clamped rod, and a cloth dropped on the floor and on a
+cube."""
 
 import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from tests.physics.test_collisions import inside_other_cells
 
 NO_FLOOR = dict(floor_stiffness=0.0, floor_damping=0.0)
 
@@ -145,3 +147,44 @@ def test_cloth_topology():
 def test_cloth_arguments_are_checked(arguments, message):
     with pytest.raises(ValueError, match=message):
         Body.cloth(**arguments)
+
+
+DRAPE_STEP = {"euler": 2e-5, "semi-implicit": 1e-4, "rk4": 4e-4, "implicit": 1e-3}
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_a_cloth_dropped_on_a_cube_drapes_over_it_without_entering_it(integrator):
+    """A 1.6 m cloth dropped 0.1 m onto a unit cube on the floor: its middle comes to rest
+    on the top face, its borders hang down the sides, and no particle of it is ever inside
+    the cube (the cloth has no faces: its particles meet the cube's, not the other way).
+    Each integrator at a step it is stable at: Euler, the least stable, at a fifth of the
+    semi-implicit step and through the landing only (1 s).
+
+    Light cloth particles (2.5-10 g against the cube's 1 kg) need a soft contact: a particle
+    that slides past a face's edge into its skin gets the push of its depth at once, kc
+    depth^2 / 2 of energy, and at the cubes' contact stiffness that is many times what the
+    drop gave the particle (the cloth never settles). 300 N/m holds each particle's weight
+    0.3 mm into the 5 mm skin."""
+    cube = Body.cube()
+    cloth = Body.cloth(1.6, 1.6, 16, 16, origin=(-0.3, 1.1, -0.3), bending_stiffness=1e-3)
+    scene = Body.combine(cube, cloth).with_particle_masses(
+        np.concatenate([np.full(cube.num_particles, 100.0), cloth.particle_masses]))
+    euler = integrator == "euler"
+    params = PhysicsParams(mass=0.01, k_regular=2000.0, k_face=400.0, damping=0.05, drag=0.02,
+                           contact_stiffness=300.0, contact_damping=0.5,
+                           friction_velocity=0.1, dt=DRAPE_STEP[integrator],
+                           integrator=integrator)
+    sim = Simulator(scene, params)
+    for _ in range(4 if euler else 14):  # 0.25 s each
+        sim.step(round(0.25 / params.dt))
+        assert not sim.unstable.any()
+        assert not inside_other_cells(sim.body, sim.x[0])
+    if euler:
+        return
+    x = sim.x[0, cube.num_particles:].reshape(17, 17, 3)
+    top = sim.x[0, cube.top_particles(), 1].mean()
+    margin = 0.05 * 0.1  # the contact skin: 5 % of the scene's shortest edge, the cloth's
+    assert np.abs(sim.v).max() < 2e-2  # at rest
+    middle = x[4:13, 4:13, 1]  # over the top face, away from its edges
+    assert (middle > top).all() and (middle < top + margin).all()
+    assert (x[[0, 0, -1, -1], [0, -1, 0, -1], 1] < top - 0.3).all()  # the corners hang

@@ -21,6 +21,8 @@ def inside_other_cells(body: Body, x: np.ndarray) -> bool:
     owner = body.components[triangles[:, 0]]
     for component in range(body.num_components):
         corners = x[triangles[owner == component]]  # (T, 3, 3)
+        if not len(corners):  # a cloth or a rope: no volume
+            continue
         low, high = corners.min(axis=(0, 1)), corners.max(axis=(0, 1))
         others = np.flatnonzero(body.components != component)
         near = others[((x[others] > low) & (x[others] < high)).all(axis=1)]
