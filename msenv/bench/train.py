@@ -38,11 +38,14 @@ def train_runner(kind: str, n_envs: int, rollouts: int):
     """(run, work, close): PPO.learn over `rollouts` rollouts (learner updates included)."""
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     torch.manual_seed(0)
     env = _vec_env(kind, n_envs)
     try:
         model = PPO("MlpPolicy", env, device="cpu", seed=0, verbose=0, **HYPERPARAMETERS)
+        # A logger that writes nothing: without one, every learn() makes a /tmp/SB3-<time>.
+        model.set_logger(Logger(None, []))
         model.learn(n_envs * N_STEPS)  # warm-up: first rollout, first update
     except BaseException:
         env.close()
