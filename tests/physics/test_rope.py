@@ -97,3 +97,24 @@ def test_rope_arguments_are_checked():
         Body.rope(direction=(0, 0, 0))
     with pytest.raises(ValueError, match="direction must be three real numbers"):
         Body.rope(direction=(1, 0))
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_a_rope_dropped_on_the_floor_comes_to_rest_on_it(integrator):
+    """A 20-segment rope dropped level from 0.3 m lands, stops (floor damping 20 N s/m, 0.45
+    of the 10 g particles' critical) and lies straight on the floor, sunk by its weight over
+    the floor stiffness. The implicit solve damps the bounce by itself: at 2 N s/m, its
+    velocities decay geometrically to denormals within the 3 s, where the solve once divided
+    0 by 0 and froze the rope as unstable (1.25 s)."""
+    rope = Body.rope(1.0, 20, origin=(0.0, 0.3, 0.0), direction=(1.0, 0.0, 0.0))
+    step = dict(dt=2e-5, damping=1.0) if integrator == "euler" else dict(dt=2e-4, damping=0.05)
+    params = PhysicsParams(mass=0.01, k_regular=500.0, drag=0.005,
+                           floor_damping=2.0 if integrator == "implicit" else 20.0,
+                           integrator=integrator, **step)
+    sim = Simulator(rope, params)
+    sim.step(round(3.0 / params.dt))
+    assert not sim.unstable.any()
+    assert np.abs(sim.v).max() < 1e-6
+    sunk = 0.01 * 9.81 / params.floor_stiffness
+    assert sim.x[0, :, 1] == pytest.approx(-sunk, rel=1e-3)
+    assert sim.x[0, :, 0] == pytest.approx(rope.positions[:, 0], abs=1e-6)  # straight, in place

@@ -254,6 +254,13 @@ def _dot(a, c, out, nb, b0, b1):
             out[o + b] += a[base + b] * c[base + b]
 
 
+CG_FLOOR = 1e-150
+"""a squared residual (N^2 s^2) below which the solve stops however small the first was: a body
+at rest decays its residual geometrically, step after step, and below about this the products
+d . A d underflow to denormals and zeros, and alpha = rr / pap to 0 / 0 (a rope lying straight
+on the floor was frozen as unstable after 1.1 s)"""
+
+
 @njit(**JIT)
 def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
     """Linearized backward Euler (Baraff & Witkin 1998), solved by matrix-free CG per body.
@@ -317,7 +324,8 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
     for _ in range(int(prm[CG_ITER])):
         remaining = 0
         for b in range(m):
-            converged[o + b] = 1.0 if rr[o + b] <= tol2 * bb[o + b] else 0.0
+            small = (rr[o + b] <= tol2 * bb[o + b]) | (rr[o + b] <= CG_FLOOR)
+            converged[o + b] = 1.0 if small else 0.0
             remaining += 1 - int(converged[o + b])
         if remaining == 0:
             break
