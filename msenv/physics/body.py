@@ -138,6 +138,11 @@ class Body:
         dihedral_stiffness: (D,) the constant K of each element in N m (J per rad^2): its
             energy is K phi^2.
         rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
+        surface_triangles: (T, 3) int, default none: the triangles of a thin sheet (a
+            cloth), for rendering only: drawn from both sides; not outer faces (nothing
+            collides with them).
+        strands: (E, 2) int, default none: consecutive particles along a rope's centre line
+            (not its twist ghosts), for rendering only: drawn as a thick line.
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -157,6 +162,9 @@ class Body:
         default_factory=lambda: np.zeros((0, 6), dtype=np.int64))
     dihedral_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rod: "Rod | None" = None
+    surface_triangles: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    strands: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -184,6 +192,8 @@ class Body:
             raise ValueError("springs must join particles at different positions (rest length > 0)")
         cells = _index_array("cells", self.cells, 8, n)
         faces = _index_array("faces", self.faces, 4, n)
+        surface_triangles = _index_array("surface_triangles", self.surface_triangles, 3, n)
+        strands = _index_array("strands", self.strands, 2, n)
         rest_volumes = cell_volumes(positions, cells)
         if np.any(rest_volumes <= 0):
             raise ValueError("cells must have positive rest volume (check the corner order)")
@@ -228,6 +238,8 @@ class Body:
             ("spring_types", spring_types),
             ("cells", cells),
             ("faces", faces),
+            ("surface_triangles", surface_triangles),
+            ("strands", strands),
             ("rest_lengths", rest_lengths),
             ("rest_volumes", rest_volumes),
             ("rod_hinges", hinges),
@@ -289,7 +301,8 @@ class Body:
                       cell_actuators=self.cell_actuators, components=self.components,
                       rod_hinges=self.rod_hinges, rod_hinge_stiffness=self.rod_hinge_stiffness,
                       dihedral_elements=self.dihedral_elements,
-                      dihedral_stiffness=self.dihedral_stiffness, rod=self.rod)
+                      dihedral_stiffness=self.dihedral_stiffness, rod=self.rod,
+                      surface_triangles=self.surface_triangles, strands=self.strands)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -426,7 +439,10 @@ class Body:
             rod_hinge_stiffness=np.concatenate([b.rod_hinge_stiffness for b in bodies]),
             dihedral_elements=np.concatenate([b.dihedral_elements + o
                                               for b, o in zip(bodies, offsets)]),
-            dihedral_stiffness=np.concatenate([b.dihedral_stiffness for b in bodies]))
+            dihedral_stiffness=np.concatenate([b.dihedral_stiffness for b in bodies]),
+            surface_triangles=np.concatenate([b.surface_triangles + o
+                                              for b, o in zip(bodies, offsets)]),
+            strands=np.concatenate([b.strands + o for b, o in zip(bodies, offsets)]))
 
     @classmethod
     def attached_cubes(cls, count: int, size: float = 1.0, layout: str = "row",
@@ -464,7 +480,8 @@ class Body:
              twisting_stiffness: float | None = None) -> "Body":
         """A rope, a hair or a rod of `length` m: segments + 1 particles in a straight line
         from `origin` along `direction`, joined by REGULAR springs (its stretch). No cells and
-        no faces. Pin an end with `with_pinned([0])`; clamp it with `with_pinned([0, 1])`.
+        no faces; its `strands` are the segments, drawn as a thick line. Pin an end with
+        `with_pinned([0])`; clamp it with `with_pinned([0, 1])`.
 
         Its mechanics, for a solid round section of `radius` r (m), A = pi r^2,
         I = pi r^4 / 4, J = pi r^4 / 2: a Young's modulus E (`youngs_modulus`, Pa) gives the
@@ -541,7 +558,7 @@ class Body:
                                                         inner, inner + 1, after[inner]])
                                        for before, after in ((tip, opposite), (opposite, tip))])
         return cls(positions, springs, np.full(len(springs), SpringType.REGULAR),
-                   particle_masses=masses, rod_hinges=hinges,
+                   particle_masses=masses, strands=springs[:segments], rod_hinges=hinges,
                    rod_hinge_stiffness=hinge_stiffness, dihedral_elements=elements,
                    dihedral_stiffness=np.full(len(elements), rod.twist_stiffness or 0.0),
                    rod=rod)
@@ -560,7 +577,8 @@ class Body:
         k_regular, k_d = k_face). Particles carry the lumped masses of a uniform sheet: 1
         inside, 1/2 on an edge, 1/4 at a corner, so that mass is the areal density times the
         cell area. No cells and no faces (the cloth is not a volume: other bodies do not
-        collide with it, it collides with theirs).
+        collide with it, it collides with theirs); its `surface_triangles`, two per cell,
+        are what the renderer draws.
 
         A `bending_stiffness` D (N m, a plate's E t^3 / 12 (1 - nu^2)) adds fold elements
         (`dihedral_elements`, kernels/stages/dihedral.py) across every interior grid line:
@@ -617,8 +635,13 @@ class Body:
             count_z, count_x = 2 * len(along_z[0]), 2 * len(along_x[0])
             stiffness = np.concatenate([np.full(count_z, bending_stiffness * hz / (4 * hx)),
                                         np.full(count_x, bending_stiffness * hx / (4 * hz))])
+        # Each cell split along its (i, j)-(i + 1, j + 1) diagonal, both triangles wound alike.
+        triangles = np.concatenate([
+            np.column_stack([p[:-1, :-1].ravel(), p[1:, 1:].ravel(), p[1:, :-1].ravel()]),
+            np.column_stack([p[:-1, :-1].ravel(), p[:-1, 1:].ravel(), p[1:, 1:].ravel()])])
         return cls(positions, springs, types, particle_masses=masses,
-                   dihedral_elements=elements, dihedral_stiffness=stiffness)
+                   dihedral_elements=elements, dihedral_stiffness=stiffness,
+                   surface_triangles=triangles)
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,9 @@
 
 The scene is projected by a small perspective camera written with numpy and drawn as a handful of
 2-D collections placed in pixel coordinates (no Axes, no mplot3d), whose data is replaced every
-frame: the floor, its grid, the body's shadow, the shaded faces, the springs and the masses, and
-(when a task has one) a dashed outline of the target height.
+frame: the floor, its grid, the body's shadow, the shaded faces (a cloth's surface among them),
+a rope's thick line, the springs and the masses, and (when a task has one) a dashed outline of
+the target height or a target point's marker.
 """
 
 from __future__ import annotations
@@ -37,6 +38,12 @@ FLOOR = to_rgb("#cdc8bc")
 GRID = to_rgb("#b3ad9f")
 SHADOW = to_rgb("#9d978a")
 FACE = to_rgb("#e5813a")
+CLOTH = to_rgb("#4a9fd8")
+"""a cloth's surface, lit from either side: a blue no spring colour or background is near"""
+WIREFRAME_SHADE = 0.6
+"""a cloth's wireframe (its triangles' edges) is its surface's colour darkened by this factor"""
+ROPE = to_rgb("#8a5a2b")
+"""a rope's (or hair's) line"""
 MASS = to_rgb("#1d2330")
 TARGET = to_rgb("#b0259f")
 """the target-height outline and its label: a magenta found nowhere else in the scene"""
@@ -52,6 +59,7 @@ _FIT_MARGIN = 1.15  # the body's bounding sphere fills at most 1 / margin of the
 _TARGET_MARGIN = 0.25  # the target outline reaches this fraction of the footprint's size past it
 _TARGET_LABEL_GAP = 4.0  # pixels between the target outline and its label
 _TARGET_LABEL_SIZE = 11.0  # pixels: the label's font size (8 points at the figure's 100 dpi)
+_TARGET_MARKER = 7.0  # pixels: half the span of the target point's cross
 # The four edges and two diagonals of a quad face, as corner pairs.
 _QUAD_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
@@ -84,6 +92,7 @@ class Renderer:
         spring_colors: "type" (by SpringType) or "strain" (blue compressed, red stretched).
         mass_size: diameter of a mass in points at the camera's nominal distance.
         spring_width: line width of a spring in points.
+        strand_width: line width of a rope's (`Body.strands`) line in points, in both views.
         show_springs_on_shaded: in the shaded view, draw the springs and masses of the visible
             faces on top of them.
         strain_range: strain drawn at full colour in the "strain" colouring.
@@ -97,7 +106,10 @@ class Renderer:
         look_at: None (follow the centroid), or the fixed (x, z) in m the camera looks at (at
             look_height): a still view of a scene whose bodies come and go.
         light: (3,) direction towards the light (normalized here).
-        ambient, diffuse: Lambertian shading, intensity = ambient + diffuse * max(0, n . light).
+        ambient, diffuse: Lambertian shading, intensity = ambient + diffuse * max(0, n . light);
+            a cloth's triangles (`Body.surface_triangles`) are lit from both sides,
+            ambient + diffuse * |n . light|, edged darker (its wireframe), and drawn in both
+            views (under the springs and masses in the springs view).
 
     Identical positions (and target heights) give identical frames: the camera is a function of
     them alone.
@@ -105,7 +117,8 @@ class Renderer:
 
     def __init__(self, body: Body | None, width: int = 480, height: int = 480,
                  style: str = "springs", spring_colors: str = "type", mass_size: float = 6.0,
-                 spring_width: float = 1.5, show_springs_on_shaded: bool = True,
+                 spring_width: float = 1.5, strand_width: float = 4.0,
+                 show_springs_on_shaded: bool = True,
                  strain_range: float = 0.2, azimuth: float = 35.0, elevation: float = 22.0,
                  distance: float = 4.5, fov: float = 45.0, look_height: float = 0.6,
                  look_at=None,
@@ -116,6 +129,7 @@ class Renderer:
         self.spring_colors = spring_colors
         self.mass_size = mass_size
         self.spring_width = spring_width
+        self.strand_width = strand_width
         self.show_springs_on_shaded = bool(show_springs_on_shaded)
         self.strain_range = _check_positive("strain_range", strain_range)
         self.distance = _check_positive("distance", distance)
@@ -156,7 +170,13 @@ class Renderer:
         # Not antialiased, so that neighbouring shadow quads leave no seams.
         self._shadow = PolyCollection([], facecolors=[SHADOW], edgecolors="none",
                                       antialiased=False, zorder=2, **pixels)
-        self._faces = PolyCollection([], edgecolors="face", linewidths=0.5, zorder=3, **pixels)
+        self._faces = PolyCollection([], linewidths=0.5, zorder=3, **pixels)
+        # A rope's shadow and line: each one NaN-broken path, with round joins so that its
+        # bends show no notches.
+        line = dict(capstyle="round", joinstyle="round", **pixels)
+        self._strand_shadow = LineCollection([], colors=[SHADOW], antialiased=False, zorder=2,
+                                             **line)
+        self._strands = LineCollection([], colors=[ROPE], zorder=3.5, **line)
         self._springs = LineCollection([], zorder=4, **pixels)
         self._masses = CircleCollection([], facecolors=[MASS], edgecolors="none", zorder=5,
                                         offsets=np.zeros((0, 2)), offset_transform=IdentityTransform())
@@ -169,9 +189,11 @@ class Renderer:
         self._target_label = PathCollection([], facecolors=[TARGET], edgecolors="none", zorder=6,
                                             visible=False, offsets=np.zeros((1, 2)),
                                             offset_transform=IdentityTransform(), **pixels)
-        for artist in (self._floor, self._grid, self._shadow, self._faces, self._springs,
-                       self._masses, self._target_behind, self._target_before,
-                       self._target_label):
+        self._target_point = LineCollection([], colors=[TARGET], linewidths=2.0, zorder=6,
+                                            visible=False, **pixels)
+        for artist in (self._floor, self._grid, self._shadow, self._strand_shadow, self._faces,
+                       self._strands, self._springs, self._masses, self._target_behind,
+                       self._target_before, self._target_label, self._target_point):
             self.figure.add_artist(artist)
         self.canvas.draw()
         if self.canvas.get_width_height() != (self.width, self.height):
@@ -216,6 +238,15 @@ class Renderer:
     def spring_width(self, value: float) -> None:
         self._spring_width = _check_positive("spring_width", value)
 
+    @property
+    def strand_width(self) -> float:
+        """Line width of a rope's line in points."""
+        return self._strand_width
+
+    @strand_width.setter
+    def strand_width(self, value: float) -> None:
+        self._strand_width = _check_positive("strand_width", value)
+
     def set_body(self, body: Body | None) -> None:
         """Draw `body`'s topology from now on (None: an empty scene); the figure is kept."""
         if body is not None and not isinstance(body, Body):
@@ -232,15 +263,16 @@ class Renderer:
             dtype=np.int64).reshape(-1, 6)
 
     # -------------------------------------------------------------------------------- camera
-    def camera(self, positions: np.ndarray, target_height: float | None = None
+    def camera(self, positions: np.ndarray, target_height: float | None = None,
+               target_point: np.ndarray | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Eye (3,) and look-at point (3,) in m, and the (3, 3) camera basis (rows: right, up,
         forward).
 
         positions: (N, 3) in m; the camera looks at their centroid in x and z (or at the fixed
         look_at) from the configured direction, backing off from the nominal distance until
-        their bounding sphere fits in the view, and the outline of `target_height` (m) too when
-        one is given.
+        their bounding sphere fits in the view, and the outline of `target_height` (m) and the
+        (3,) `target_point` (m) too when given.
         """
         if self.look_at is not None:
             look_at = np.array([self.look_at[0], self.look_height, self.look_at[1]])
@@ -252,6 +284,8 @@ class Renderer:
         points = positions
         if target_height is not None:
             points = np.concatenate([positions, self.target_outline(positions, target_height)])
+        if target_point is not None:
+            points = np.concatenate([points, np.reshape(target_point, (1, 3))])
         radius = np.sqrt(((points - look_at) ** 2).sum(axis=1)).max() if len(points) else 0.0
         distance = max(self.distance, _FIT_MARGIN * radius / self._fit_sin)
         eye = look_at + distance * self._view_direction
@@ -317,7 +351,8 @@ class Renderer:
         self._grid.set_segments([_broken_polyline(segments)])
 
     # -------------------------------------------------------------------------------- render
-    def render(self, positions=None, strain=None, *, target_height=None) -> np.ndarray:
+    def render(self, positions=None, strain=None, *, target_height=None,
+               target_point=None) -> np.ndarray:
         """An (H, W, 3) uint8 frame of the body at `positions` (N, 3) in m; reads, never writes.
 
         strain: (S,) spring strains for the "strain" colouring; computed from `positions` when
@@ -325,17 +360,20 @@ class Renderer:
         target_height: a task's target height in m (HoldHeight's, for the centroid), drawn as a
         dashed square at that height around the body's footprint (`target_outline`), labelled
         "target"; None draws none.
+        target_point: a task's (3,) target point in m (RopeReach's, for the rope's free end),
+        drawn as a cross over everything; None draws none.
         """
-        self._draw(positions, strain, target_height)
+        self._draw(positions, strain, target_height, target_point)
         return canvas_rgb(self.canvas)
 
-    def render_rgba(self, positions=None, strain=None, *, target_height=None) -> np.ndarray:
+    def render_rgba(self, positions=None, strain=None, *, target_height=None,
+                    target_point=None) -> np.ndarray:
         """The frame of `render` as (H, W, 4) uint8 RGBA (opaque), a copy of the canvas: what
         matplotlib's imshow draws fastest, as the viewer does every frame."""
-        self._draw(positions, strain, target_height)
+        self._draw(positions, strain, target_height, target_point)
         return np.array(self.canvas.buffer_rgba())
 
-    def _draw(self, positions, strain, target_height) -> None:
+    def _draw(self, positions, strain, target_height, target_point=None) -> None:
         """Check the arguments of `render` and draw the frame on the canvas."""
         body = self.body
         count = 0 if body is None else body.num_particles
@@ -349,15 +387,23 @@ class Renderer:
             target_height = float(target_height)
             if not math.isfinite(target_height):
                 raise ValueError(f"target_height must be finite or None, got {target_height!r}")
-        self._eye, look_at, self._basis = self.camera(positions, target_height)
+        if target_point is not None:
+            point = np.array(target_point, dtype=np.float64)  # a copy: the task's is not touched
+            if point.shape != (3,) or not np.isfinite(point).all():
+                raise ValueError(f"target_point must be None or a finite (3,) point in m, "
+                                 f"got {target_point!r}")
+            target_point = point
+        self._eye, look_at, self._basis = self.camera(positions, target_height, target_point)
         self._draw_floor(look_at)
         self._draw_target(positions, target_height)
+        self._draw_target_point(target_point)
         if count:
             self._draw_body(body, positions, strain)
         else:
             for collection in (self._shadow, self._faces):
                 collection.set_verts([])
-            self._springs.set_segments([])
+            for collection in (self._springs, self._strands, self._strand_shadow):
+                collection.set_segments([])
             self._masses.set_offsets(np.zeros((0, 2)))
         self.canvas.draw()
 
@@ -396,41 +442,89 @@ class Renderer:
         self._target_label.set_paths([path])
         self._target_label.set_offsets(anchor[None])
 
+    def _draw_target_point(self, point: np.ndarray | None) -> None:
+        """A cross of _TARGET_MARKER pixels at `point` (3,) in m, or none (also when it is
+        behind the camera)."""
+        camera_point = None if point is None else self._to_camera(point)
+        shown = camera_point is not None and camera_point[2] > _NEAR
+        self._target_point.set_visible(shown)
+        if shown:
+            centre = self._to_pixels(camera_point)
+            arms = _TARGET_MARKER * np.array([[[-1, -1], [1, 1]], [[-1, 1], [1, -1]]])
+            self._target_point.set_segments(centre + arms)
+
     def _draw_body(self, body: Body, positions: np.ndarray, strain) -> None:
-        """Update the shadow, face, spring and mass collections for `positions` (N, 3) in m."""
+        """Update the shadow, face, rope, spring and mass collections for `positions` (N, 3)
+        in m."""
         # The shadow: the faces lit from the light's side cast along it onto y = 0. They all land
         # with one orientation, so as sub-paths of a single polygon (broken by NaN rows) their
-        # nonzero-winding fill is their union, drawn as one path.
+        # nonzero-winding fill is their union, drawn as one path. A cloth's triangles all cast,
+        # each wound so that its normal points to the light's side, to land as the faces do.
         cast = positions - (positions[:, 1:2] / self._light[1]) * self._light
         cast[:, 1] = 0.0
+        cast = self._to_pixels(self._to_camera(cast))  # (N, 2)
         quads = positions[body.faces]  # (F, 4, 3)
         normals = np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1])  # (F, 3)
         lit = body.faces[normals @ self._light > 0]
-        shadow = self._to_pixels(self._to_camera(cast))[lit]  # (K, 4, 2)
-        self._shadow.set_verts([_broken_polyline(shadow)] if len(lit) else [])
+        triangles = positions[body.surface_triangles]  # (T, 3, 3)
+        sheet_normals = np.cross(triangles[:, 1] - triangles[:, 0],
+                                 triangles[:, 2] - triangles[:, 0])  # (T, 3)
+        sheet = np.where((sheet_normals @ self._light >= 0)[:, None], body.surface_triangles,
+                         body.surface_triangles[:, ::-1])
+        shadow = [_broken_polyline(cast[polygons]) for polygons in (lit, sheet) if len(polygons)]
+        self._shadow.set_verts([np.concatenate(shadow)] if shadow else [])
+        self._strand_shadow.set_segments([_broken_polyline(cast[body.strands])]
+                                         if len(body.strands) else [])
+        self._strand_shadow.set_linewidth(self._strand_width)
 
         camera_points = self._to_camera(positions)  # (N, 3)
         pixels = self._to_pixels(camera_points)  # (N, 2)
         depth = camera_points[:, 2]
         springs = np.arange(body.num_springs)
         masses = np.arange(body.num_particles)
-        if self._style == "shaded" and len(body.faces):
+        shaded = self._style == "shaded" and (len(body.faces) or len(body.surface_triangles)
+                                              or len(body.strands))
+        polygons, colors, edges, depths = [], [], [], []
+        if shaded and len(body.faces):
             normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
             centres = quads.mean(axis=1)
             front = np.flatnonzero(((centres - self._eye) * normals).sum(axis=1) < 0)
+            intensity = self.ambient + self.diffuse * np.maximum(normals[front] @ self._light, 0)
+            polygons.append(pixels[body.faces[front]])
+            colors.append(np.outer(intensity, FACE))
+            edges.append(colors[-1])  # edged in their own colour: no seams between them
+            depths.append(depth[body.faces[front]].mean(axis=1))
+        else:
+            front = np.zeros(0, dtype=np.int64)
+        if len(body.surface_triangles):
+            sheet_normals /= np.maximum(np.linalg.norm(sheet_normals, axis=1, keepdims=True),
+                                        1e-12)
+            intensity = self.ambient + self.diffuse * np.abs(sheet_normals @ self._light)
+            # Each triangle a quad whose last corner repeats, to share one collection (and one
+            # depth order) with the faces; its edges, darker, are the wireframe, hidden where
+            # nearer triangles cover them.
+            polygons.append(pixels[body.surface_triangles[:, [0, 1, 2, 2]]])
+            colors.append(np.outer(intensity, CLOTH))
+            edges.append(WIREFRAME_SHADE * colors[-1])
+            depths.append(depth[body.surface_triangles].mean(axis=1))
+        if polygons:
             # Painter's algorithm: the farthest visible face first.
-            order = front[np.argsort(-depth[body.faces[front]].mean(axis=1), kind="stable")]
-            intensity = self.ambient + self.diffuse * np.maximum(normals[order] @ self._light, 0)
-            self._faces.set_verts(pixels[body.faces[order]])
-            self._faces.set_facecolor(np.clip(np.outer(intensity, FACE), 0.0, 1.0))
+            order = np.argsort(-np.concatenate(depths), kind="stable")
+            self._faces.set_verts(np.concatenate(polygons)[order])
+            self._faces.set_facecolor(np.clip(np.concatenate(colors)[order], 0.0, 1.0))
+            self._faces.set_edgecolor(np.clip(np.concatenate(edges)[order], 0.0, 1.0))
+        else:
+            self._faces.set_verts([])
+        self._strands.set_segments([_broken_polyline(pixels[body.strands])]
+                                   if len(body.strands) else [])
+        self._strands.set_linewidth(self._strand_width)
+        if shaded:
             if self.show_springs_on_shaded:
                 springs = np.unique(self._face_springs[front])
                 springs = springs[springs >= 0]
                 masses = np.unique(body.faces[front])
             else:
                 springs = masses = np.zeros(0, dtype=np.int64)
-        else:
-            self._faces.set_verts([])
 
         self._springs.set_linewidth(self._spring_width)
         if self._spring_colors == "type":

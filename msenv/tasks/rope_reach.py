@@ -147,6 +147,9 @@ class RopeReach(Task):
         np.subtract(self.targets, sim.x[:, self.free_end], out=extras[:, 3:])
         return extras
 
+    def render_guides(self, index):
+        return {"target_point": self.targets[index]}
+
     def extra_bounds(self):
         return np.full(6, -1000.0), np.full(6, 1000.0)
 

@@ -187,6 +187,23 @@ def test_rendering_a_rope_returns_frames():
     env.close()
 
 
+def test_frames_mark_the_target_point():
+    from msenv.render import Renderer
+    from msenv.render.renderer import TARGET
+
+    env = gym.make(ENV_ID, render_mode="rgb_array", render_width=96, render_height=96)
+    env.reset(seed=3)
+    task = env.unwrapped.task
+    assert env.unwrapped.task.render_guides(0).keys() == {"target_point"}
+    np.testing.assert_array_equal(task.render_guides(0)["target_point"], task.targets[0])
+    frame = env.render()
+    plain = Renderer(env.unwrapped.body, width=96, height=96).render(env.unwrapped.sim.x[0])
+    marked = np.abs(frame.astype(float) - 255 * np.array(TARGET)).max(axis=-1) < 50
+    assert marked.sum() > 5 and not (np.abs(plain.astype(float) - 255 * np.array(TARGET))
+                                     .max(axis=-1) < 50).any()
+    env.close()
+
+
 def test_the_scripted_controller_beats_random_and_still_actions():
     returns = {}
     for name, policy in [("controller", RopeReachController()), ("random", random_policy(3)),

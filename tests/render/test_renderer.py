@@ -6,7 +6,7 @@ from PIL import Image
 
 from msenv.physics import Body, PhysicsParams, Simulator
 from msenv.render import Renderer, tile_frames, write_gif
-from msenv.render.renderer import FLOOR, GRID, SHADOW, SKY, TARGET
+from msenv.render.renderer import CLOTH, FLOOR, GRID, ROPE, SHADOW, SKY, TARGET
 
 SIZE = 160  # small frames keep the tests fast; the geometry does not depend on the size
 
@@ -131,9 +131,9 @@ def target_pixels(frame, tolerance=50):
     return np.nonzero(distance < tolerance)
 
 
-def projected(renderer, positions, points, target_height):
+def projected(renderer, positions, points, target_height, target_point=None):
     """(K, 2) (row, column) pixels of world points (K, 3) in m, by the documented pinhole camera."""
-    eye, _, basis = renderer.camera(positions, target_height)
+    eye, _, basis = renderer.camera(positions, target_height, target_point)
     camera_points = (points - eye) @ basis.T
     focal = 0.5 * renderer.height / np.tan(np.radians(45.0) / 2)  # the default fov
     x, y = (camera_points[:, :2] * focal / camera_points[:, 2:3]).T
@@ -197,3 +197,142 @@ def test_write_gif_stores_every_frame(tmp_path, falling_cube):
         assert gif.format == "GIF"
         assert gif.n_frames == 4
         assert gif.size == (64, 48)
+
+
+def colour_pixels(frame, colour, tolerance=12):
+    """(H, W) bool: pixels within `tolerance` (of 255) of `colour` (3,) in [0, 1]."""
+    return np.abs(frame.astype(float) - 255 * np.asarray(colour)).max(axis=-1) <= tolerance
+
+
+def lit_cloth_colour(renderer, normal):
+    """The RGB in [0, 1] of a cloth triangle of unit `normal` (3,): lit from either side."""
+    light = np.array([0.6, 1.0, 0.8]) / np.linalg.norm([0.6, 1.0, 0.8])  # the default light
+    return (renderer.ambient + renderer.diffuse * abs(np.dot(normal, light))) * np.array(CLOTH)
+
+
+def inside_polygon(rows, columns, corners):
+    """(K,) bool: whether pixel centres (rows, columns) lie inside the convex polygon of
+    `corners` (M, 2) (row, column), given in order around it."""
+    inside = np.ones(len(rows), dtype=bool)
+    sign = None
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        side = (b[0] - a[0]) * (columns - a[1]) - (b[1] - a[1]) * (rows - a[0])
+        sign = np.sign(side.sum()) if sign is None else sign
+        inside &= side * sign >= 0
+    return inside
+
+
+def cloth_square(height=0.8, cells=4):
+    """A 1 m square cloth of cells x cells centred over the origin at `height` m."""
+    return Body.cloth(1.0, 1.0, cells, cells, origin=(-0.5, height, -0.5))
+
+
+@pytest.mark.parametrize("style", ["springs", "shaded"])
+def test_a_cloth_is_drawn_in_its_surface_colour_where_it_is_and_nowhere_else(style):
+    cloth, size = cloth_square(), 2 * SIZE
+    renderer = Renderer(cloth, width=size, height=size, style=style, mass_size=1.0)
+    frame = renderer.render(cloth.positions)
+    surface = colour_pixels(frame, lit_cloth_colour(renderer, (0.0, 1.0, 0.0)))
+    corners = projected(renderer, cloth.positions, cloth.positions[[0, 4, 24, 20]], None)
+    rows, columns = np.mgrid[0:size, 0:size] + 0.5
+    inside = inside_polygon(rows.ravel(), columns.ravel(), corners).reshape(size, size)
+    # Beside the outline by more than a pixel (antialiasing), no pixel has the surface colour;
+    # inside it, most do (the rest is the wireframe, and the springs in the springs view).
+    grown = inside.copy()
+    for shift in (-2, -1, 1, 2):
+        grown |= np.roll(inside, shift, axis=0) | np.roll(inside, shift, axis=1)
+    assert not surface[~grown].any()
+    assert surface[inside].mean() > (0.6 if style == "shaded" else 0.1)
+    assert inside.sum() > 1000  # the cloth covers a good part of the frame
+
+
+def test_a_cloth_is_lit_alike_from_both_sides():
+    # The same flat square with its triangles wound the other way (its normals down, as if
+    # turned over) gives the same frame; a one-sided light would leave it at the ambient level.
+    cloth = cloth_square()
+    turned = cloth._with(surface_triangles=cloth.surface_triangles[:, ::-1])
+    frames = [Renderer(body, width=2 * SIZE, height=2 * SIZE, style="shaded")
+              .render(cloth.positions) for body in (cloth, turned)]
+    # (up to rasterization: a path traced the other way antialiases its edges a level apart)
+    assert np.abs(frames[0].astype(int) - frames[1]).max() <= 3
+    colour = lit_cloth_colour(Renderer(cloth), (0.0, 1.0, 0.0))
+    assert colour_pixels(frames[1], colour).sum() > 1000
+
+
+def test_a_cloth_shows_its_wireframe_in_a_darker_shade():
+    from msenv.render.renderer import WIREFRAME_SHADE
+
+    cloth = cloth_square(cells=8)
+    renderer = Renderer(cloth, width=2 * SIZE, height=2 * SIZE, style="shaded")
+    frame = renderer.render(cloth.positions)
+    colour = lit_cloth_colour(renderer, (0.0, 1.0, 0.0))
+    wire = colour_pixels(frame, WIREFRAME_SHADE * colour, tolerance=25)
+    surface = colour_pixels(frame, colour)
+    assert wire.sum() > 0.1 * surface.sum()
+    # The wireframe runs through the surface: along a row across the cloth's middle, the
+    # surface is broken by about as many wire crossings as the cloth has cells across.
+    row = int(np.median(np.nonzero(surface)[0]))
+    runs = np.count_nonzero(np.diff(surface[row].astype(int)) == 1)
+    assert runs >= 6
+
+
+def rope_across(style="shaded", strand_width=4.0, **rope):
+    """A frame of a level 1.2 m rope through the look-at point, and its column of pixels."""
+    body = Body.rope(1.2, 12, origin=(-0.6, 0.6, 0.0), **rope)
+    renderer = Renderer(body, width=SIZE, height=SIZE, style=style, azimuth=0.0,
+                        elevation=10.0, strand_width=strand_width)
+    return renderer.render(body.positions)
+
+
+def rope_thickness(frame):
+    """Median over the columns of the rope's run of pixels in its colour."""
+    rope = colour_pixels(frame, ROPE, tolerance=20)
+    counts = rope.sum(axis=0)
+    return float(np.median(counts[counts > 0])), int((counts > 0).sum())
+
+
+def test_a_rope_is_drawn_as_a_thick_line():
+    thickness, columns = rope_thickness(rope_across())
+    points = 4.0 * 100 / 72  # 4 points at the figure's 100 dpi, in pixels
+    assert thickness == pytest.approx(points, abs=1.5)
+    assert columns > SIZE // 3  # along the rope, across much of the frame
+    wider, _ = rope_thickness(rope_across(strand_width=8.0))
+    assert wider == pytest.approx(2 * points, abs=1.5)
+
+
+def test_a_twisted_rope_draws_its_centre_line_not_its_ghosts():
+    plain = Body.rope(1.0, 6)
+    twisted = Body.rope(1.0, 6, twisting_stiffness=1.0)
+    assert twisted.num_particles == 3 * 6 + 1
+    np.testing.assert_array_equal(twisted.strands, plain.strands)
+    np.testing.assert_array_equal(plain.strands, np.column_stack([np.arange(6), np.arange(1, 7)]))
+    thickness, _ = rope_thickness(rope_across(twisting_stiffness=1.0))
+    assert thickness == pytest.approx(4.0 * 100 / 72, abs=1.5)
+
+
+def test_combined_scenes_keep_each_cloth_and_rope_for_drawing():
+    cube, cloth, rope = Body.cube(), cloth_square(3.0), Body.rope(1.0, 4, origin=(3, 1, 0))
+    scene = Body.combine(cube, cloth, rope)
+    np.testing.assert_array_equal(scene.surface_triangles, cloth.surface_triangles + 8)
+    np.testing.assert_array_equal(scene.strands, rope.strands + 8 + cloth.num_particles)
+    assert len(cloth.surface_triangles) == 2 * 4 * 4 and len(cube.surface_triangles) == 0
+    with pytest.raises(ValueError, match="surface_triangles"):
+        cloth._with(surface_triangles=[[0, 1, 99]])
+    with pytest.raises(ValueError, match="strands"):
+        rope._with(strands=[[0, 1, 2]])
+
+
+def test_a_target_point_is_marked_where_the_camera_sees_it():
+    body = Body.rope(0.5, 10, origin=(0.0, 1.2, 0.0), direction=(0, -1, 0))
+    renderer = Renderer(body, width=SIZE, height=SIZE, style="shaded")
+    assert len(target_pixels(renderer.render(body.positions))[0]) == 0
+    point = np.array([0.3, 0.4, 0.2])
+    given = point.copy()
+    rows, columns = target_pixels(renderer.render(body.positions, target_point=point))
+    np.testing.assert_array_equal(point, given)  # read, never written
+    assert len(rows) > 10
+    (row, column), = projected(renderer, body.positions, point[None], None, point)
+    assert abs(rows.mean() - row) < 2 and abs(columns.mean() - column) < 2
+    for bad in [(0.0, 1.0), (0.0, np.nan, 0.0)]:
+        with pytest.raises(ValueError, match="target_point"):
+            renderer.render(body.positions, target_point=bad)
