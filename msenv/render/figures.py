@@ -1,4 +1,5 @@
-"""Generates the README's pictures: docs/cube_landing.gif, docs/stacking.gif and docs/viewer.png.
+"""Generates the README's pictures: docs/cube_landing.gif, docs/stacking.gif, docs/viewer.png
+and docs/cloth_and_hair.png.
 
 Run `python -m msenv.render.figures [--out docs]`; the pictures are made, not drawn by hand.
 """
@@ -74,9 +75,33 @@ def stacking(path: Path, size: int = 320, fps: int = 20) -> Path:
     return write_gif(frames, path, fps=fps)
 
 
+def cloth_and_hair(path: Path, width: int = 480, height: int = 320) -> Path:
+    """A cloth draped over a cube and a hair clamped above them, bending down, shaded view,
+    as the viewer drops them (`Scene`), to `path` (PNG)."""
+    from PIL import Image
+
+    from msenv.render.viewer import THIN_MASS
+
+    scene = Scene(seed=2)
+    scene.add(Body.cube())
+    scene.step(1000)
+    cloth = Body.cloth(2.0, 2.0, 20, 20, bending_stiffness=0.01)
+    scene.add(cloth.with_particle_masses(THIN_MASS * cloth.particle_masses))
+    scene.step(1500)
+    hair = Body.rope(1.0, 20, origin=(-0.5, 0.0, 0.0), bending_stiffness=0.3)
+    hair = hair.with_particle_masses(np.full(hair.num_particles, THIN_MASS))
+    scene.add(hair.with_pinned([0, 1]), clearance=0.5)
+    scene.step(400)
+    # Without the faces' springs, which would be drawn over the cloth that covers them.
+    renderer = Renderer(scene.body, width=width, height=height, style="shaded", elevation=28.0,
+                        look_height=0.9, show_springs_on_shaded=False)
+    Image.fromarray(renderer.render(scene.positions)).save(path)
+    return path
+
+
 def viewer_screenshot(path: Path) -> Path:
-    """The viewer, headless, in the shaded view: four cubes, a cube landed on them and three
-    attached cubes falling onto it, saved to `path`."""
+    """The viewer, headless, in the shaded view: four cubes, a cube landed on them, three
+    attached cubes falling onto it, and a cloth and a hair, saved to `path`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -93,20 +118,28 @@ def viewer_screenshot(path: Path) -> Path:
     viewer.add_attached()
     for _ in range(6):
         viewer.step()
+    viewer.add_cloth()
+    for _ in range(12):
+        viewer.step()
+    viewer.add_hair()
+    for _ in range(6):
+        viewer.step()
     viewer.screenshot(path)
     viewer.quit()
     return path
 
 
 def main(argv=None) -> None:
-    """Write cube_landing.gif, stacking.gif and viewer.png into --out (default docs/)."""
+    """Write cube_landing.gif, stacking.gif, viewer.png and cloth_and_hair.png into --out
+    (default docs/)."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("docs"), help="folder for the pictures")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     for path in (cube_landing(args.out / "cube_landing.gif"),
                  stacking(args.out / "stacking.gif"),
-                 viewer_screenshot(args.out / "viewer.png")):
+                 viewer_screenshot(args.out / "viewer.png"),
+                 cloth_and_hair(args.out / "cloth_and_hair.png")):
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
 
 

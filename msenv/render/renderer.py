@@ -493,7 +493,12 @@ class Renderer:
             polygons.append(pixels[body.faces[front]])
             colors.append(np.outer(intensity, FACE))
             edges.append(colors[-1])  # edged in their own colour: no seams between them
-            depths.append(depth[body.faces[front]].mean(axis=1))
+            # With a cloth in the scene, a face sorts by its farthest corner: it is large
+            # next to the cloth's triangles, and drawn before those lying on it (by their
+            # mean depth, some are farther than its middle). Cubes alone sort by the mean.
+            corners = depth[body.faces[front]]
+            depths.append(corners.max(axis=1) if len(body.surface_triangles)
+                          else corners.mean(axis=1))
         else:
             front = np.zeros(0, dtype=np.int64)
         if len(body.surface_triangles):

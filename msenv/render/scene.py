@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from msenv.physics import Body, PhysicsParams, Simulator
+from msenv.physics.params import check_range
 
 __all__ = ["Scene", "DROP_HEIGHT", "JITTER", "FOOTPRINT_MARGIN", "LAYOUTS", "MAX_ATTACHED"]
 
@@ -73,9 +74,10 @@ class Scene:
         """Indices of the particles of body `index` (in the order added) in the scene."""
         return np.flatnonzero(self.body.components == index)
 
-    def drop_offset(self, body: Body) -> np.ndarray:
+    def drop_offset(self, body: Body, clearance: float = 0.0) -> np.ndarray:
         """(3,) translation in m that puts `body` where it is dropped from: centred over the
-        scene's centroid within JITTER, DROP_HEIGHT above what lies under its footprint."""
+        scene's centroid within JITTER, DROP_HEIGHT (plus `clearance` m) above what lies under
+        its footprint."""
         size = self.cube_size
         low, high = body.positions.min(axis=0), body.positions.max(axis=0)
         x = self.positions
@@ -99,16 +101,20 @@ class Scene:
                      & (cell_high[:, [0, 2]] >= foot_low)).all(axis=1)
             if under.any():
                 ground = max(ground, cell_high[under, 1].max())
-        offset[1] = ground + DROP_HEIGHT * size - low[1]
+        offset[1] = ground + DROP_HEIGHT * size + clearance - low[1]
         return offset
 
-    def add(self, body: Body) -> Body:
+    def add(self, body: Body, clearance: float = 0.0) -> Body:
         """Drop `body` into the scene (see `drop_offset`), at rest; returns it at that place.
+
+        clearance: m of room to leave under the body besides DROP_HEIGHT, for a held body
+        that will hang down (a cloth from an edge, a hair from an end), in [0, 1e4].
 
         The simulator is rebuilt with the new scene: the other bodies keep their current
         positions and velocities, and the parameters stay.
         """
-        body = body.translated(self.drop_offset(body))
+        clearance = check_range("clearance", clearance, 0.0, 1e4, True, True)
+        body = body.translated(self.drop_offset(body, clearance))
         if self.body is None:
             x, v = np.zeros((0, 3)), np.zeros((0, 3))
             scene = Body.combine(body)

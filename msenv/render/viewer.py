@@ -5,7 +5,8 @@ show instructions, change the time step, the mass size and the spring thickness,
 for the particle mass and the three spring constants. Here it is a matplotlib window: the scene is
 drawn by `Renderer` and shown with imshow, next to `matplotlib.widgets` buttons and sliders.
 Besides the seed's bodies it creates any number (1 to MAX_ATTACHED) of attached cubes in a row,
-a tower or a slab. The bodies collide: each new one is dropped from above the scene and lands on
+a tower or a slab, a cloth hung from two corners and a hair (a rope with a bending stiffness)
+held at one end, with sliders for their bending stiffnesses. The bodies collide: each new one is dropped from above the scene and lands on
 the bodies already there (`msenv.render.scene.Scene`).
 
 All the behaviour is in `Viewer`'s methods; the buttons, sliders, keys and the animation timer only
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from msenv.physics import Body, PhysicsParams, Simulator, SpringType
+from msenv.physics.params import check_range
 from msenv.render.renderer import (SPRING_COLORINGS, SPRING_TYPE_COLORS, STYLES, Renderer,
                                    strain_colors)
 from msenv.render.scene import LAYOUTS, MAX_ATTACHED, Scene
@@ -39,6 +41,16 @@ FRAME_SECONDS = 1.0 / 30.0
 """simulated seconds per frame at the initial time step: the animation runs in real time at 30 fps"""
 RATE_WINDOW = 1.0
 """wall-clock seconds over which the real-time factor is measured"""
+CLOTH_CELLS = 10
+"""cells along each side of a created cloth (a square of one cube edge): 121 particles"""
+HAIR_SEGMENTS = 10
+"""segments of a created hair (one cube edge long): 11 particles"""
+THIN_MASS = 0.1
+"""a cloth's and a hair's particle masses relative to the particle mass (a cloth's edges and
+corners lighter still, as Body.cloth lumps them): a 1 m cloth weighs what 10 cube particles
+do, and a 1 m hair hangs 5 % longer than at rest at the default 2,000 N/m. Lighter, the
+scene's spring damping (5 N s/m per spring, made for 1 kg particles) would pass semi-implicit
+Euler's limit at the 1 ms step (dt < 2 m / c summed over a particle's springs)."""
 
 # (name, button label, keys, Viewer method, description): the buttons, in the order of the
 # instructions; those in ATTACHED_CONTROLS sit beside the scene, the others down the left side.
@@ -46,6 +58,10 @@ CONTROLS = (
     ("cube", "Cube", ("c",), "add_cube", "drop a cube onto the scene"),
     ("four_cubes", "Four cubes", ("f",), "add_four_cubes",
      "drop four attached cubes (2 x 1 x 2) onto the scene"),
+    ("cloth", "Cloth", ("o",), "add_cloth",
+     "drop a square cloth, held at the two corners of one edge, onto the scene"),
+    ("hair", "Hair", ("h",), "add_hair",
+     "drop a level hair (a rope with a bending stiffness), clamped at one end, onto the scene"),
     ("attached", "Attached", ("a",), "add_attached",
      "drop the attached body described beside the scene"),
     ("fewer_cubes", "Cubes -", ("[",), "fewer_cubes", "one cube fewer in the next attached body"),
@@ -89,6 +105,19 @@ SLIDERS = (
     ("drag", "drag", 0.0, 5.0, "N s/m", False),
 )
 
+# (Viewer attribute, label, low, high, unit): the log-scale sliders of the next cloth's and
+# hair's bending stiffness, under the others. They change the bodies created later only: a
+# body's bending constants are part of its topology (Body.dihedral_stiffness,
+# rod_hinge_stiffness), fixed when the simulator is built.
+BODY_SLIDERS = (
+    ("cloth_bending_stiffness", "cloth bending D (log)", 1e-3, 10.0, "N m"),
+    ("hair_bending_stiffness", "hair bending E I (log)", 1e-3, 10.0, "N m^2"),
+)
+BODY_DEFAULTS = {"cloth_bending_stiffness": 0.1, "hair_bending_stiffness": 1.0}
+"""the first cloth's and hair's bending stiffness: at 1 N m^2 the hair (1.1 kg over 1 m)
+droops about halfway; at 10 it stays nearly level, at 0.1 and below it hangs like a chain.
+Up to 10 they are stable at the 1 ms step (and the hair up to 1 at 4 ms)."""
+
 # What each spring type joins, for the legend.
 SPRING_TYPE_ROLES = {SpringType.REGULAR: "cell edges", SpringType.FACE: "face diagonals",
                      SpringType.DIAGONAL: "body diagonals"}
@@ -111,7 +140,9 @@ def instructions() -> str:
         lines.append(f"{label}: {' or '.join(keys)} - {description}")
     lines += ["", "New bodies appear above the scene and fall onto the bodies there.",
               "Sliders: particle mass, the three spring constants in N/m (log-scale",
-              "sliders), spring damping and drag; they apply at once to every body."]
+              "sliders), spring damping and drag; they apply at once to every body.",
+              "The cloth's (D) and hair's (E I) bending stiffness sliders apply to the",
+              "next cloth or hair created."]
     return "\n".join(lines)
 
 
@@ -202,6 +233,10 @@ class Viewer:
         self.frame_interval = self.substeps_per_frame * self.params.dt
         self.cube_size = self.scene.cube_size
         self.attached_count, self.attached_layout = ATTACHED_DEFAULT
+        self.cloth_bending_stiffness = BODY_DEFAULTS["cloth_bending_stiffness"]
+        """D in N m of the next cloth (Body.cloth's bending_stiffness)"""
+        self.hair_bending_stiffness = BODY_DEFAULTS["hair_bending_stiffness"]
+        """E I in N m^2 of the next hair (Body.rope's bending_stiffness)"""
         self.time = 0.0
         self.closed = False
         self._timer = None
@@ -245,7 +280,7 @@ class Viewer:
         self.figure.canvas.mpl_connect("draw_event", self._on_draw)
 
         self.buttons = {}
-        height, gap = 0.052, 0.0155
+        height, gap = 0.044, 0.0125
         left = [control for control in CONTROLS if control[0] not in ATTACHED_CONTROLS]
         places = {name: (0.01, 0.93 - row * (height + gap) - height, 0.13, height)
                   for row, (name, *_) in enumerate(left)}
@@ -262,12 +297,18 @@ class Viewer:
 
         self.sliders = {}
         self._slider_units = {}
-        for row, (field, label, low, high, unit, log) in enumerate(SLIDERS):
-            axes = self.figure.add_axes((0.36, 0.25 - row * 0.042, 0.5, 0.03))
-            value = getattr(self.params, field)
+        rows = [(field, label, low, high, unit, log, getattr(self.params, field), self._on_slider)
+                for field, label, low, high, unit, log in SLIDERS]
+        rows += [(name, label, low, high, unit, True, getattr(self, name), self._on_body_slider)
+                 for name, label, low, high, unit in BODY_SLIDERS]
+        for row, (field, label, low, high, unit, log, value, handler) in enumerate(rows):
+            axes = self.figure.add_axes((0.36, 0.255 - row * 0.031, 0.5, 0.022))
             scale = np.log10 if log else float
             slider = Slider(axes, label, scale(low), scale(high), valinit=scale(value))
-            slider.on_changed(lambda position, field=field: self._on_slider(field, position))
+            slider.label.set_fontsize(8)
+            slider.valtext.set_fontsize(8)
+            slider.on_changed(lambda position, field=field, handler=handler:
+                              handler(field, position))
             self.sliders[field] = slider
             self._slider_units[field] = (unit, log)
             self._show_on_slider(field, value)
@@ -302,6 +343,42 @@ class Viewer:
     def add_four_cubes(self) -> Body:
         """Drop the seed's four attached cubes (2 x 1 x 2) onto the scene."""
         return self._add(Body.four_cubes(self.cube_size))
+
+    def add_cloth(self) -> Body:
+        """Drop a level square cloth of one cube edge (CLOTH_CELLS x CLOTH_CELLS cells, bending
+        stiffness `cloth_bending_stiffness`) onto the scene, held (pinned) at the two corners
+        of its low-x edge, one edge higher than a dropped body: it swings down from them and
+        hangs (or drapes over what is under it)."""
+        size = self.cube_size
+        cloth = Body.cloth(size, size, CLOTH_CELLS, CLOTH_CELLS,
+                           bending_stiffness=self.cloth_bending_stiffness)
+        cloth = cloth.with_particle_masses(THIN_MASS * cloth.particle_masses)
+        # Held a side's length higher than a dropped body, so that it hangs clear of what is
+        # under it.
+        return self._add(cloth.with_pinned([0, CLOTH_CELLS]), clearance=size)
+
+    def add_hair(self) -> Body:
+        """Drop a level hair of one cube edge (HAIR_SEGMENTS segments, bending stiffness
+        `hair_bending_stiffness`) onto the scene, clamped at its first end (its first two
+        particles pinned: one alone would be a pivot, about which even a stiff hair swings
+        down), its length higher than a dropped body: it bends down under its weight, less
+        the stiffer it is, and swings."""
+        hair = Body.rope(self.cube_size, HAIR_SEGMENTS, origin=(0.0, 0.0, 0.0),
+                         bending_stiffness=self.hair_bending_stiffness)
+        hair = hair.with_particle_masses(np.full(hair.num_particles, THIN_MASS))
+        return self._add(hair.with_pinned([0, 1]), clearance=self.cube_size)
+
+    def set_bending_stiffness(self, cloth: float | None = None, hair: float | None = None
+                              ) -> None:
+        """Set the next cloth's bending stiffness D (N m) and the next hair's E I (N m^2),
+        each in its slider's range (BODY_SLIDERS); None keeps one."""
+        for (name, _, low, high, _), value in zip(BODY_SLIDERS, (cloth, hair)):
+            if value is None:
+                continue
+            value = check_range(name, value, low, high, True, True)
+            setattr(self, name, value)
+            self._show_on_slider(name, value)
+        self.redraw()
 
     def add_attached(self) -> Body:
         """Drop attached_count attached cubes in attached_layout onto the scene."""
@@ -344,9 +421,10 @@ class Viewer:
         self.renderer.set_body(None)
         self.redraw()
 
-    def _add(self, body: Body) -> Body:
-        """Drop `body` onto the scene, at rest; the others carry on as they were."""
-        body = self.scene.add(body)
+    def _add(self, body: Body, clearance: float = 0.0) -> Body:
+        """Drop `body` onto the scene, at rest, `clearance` m higher than a body is dropped
+        (Scene.add); the others carry on as they were."""
+        body = self.scene.add(body, clearance)
         self.renderer.set_body(self.scene.body)
         self.redraw()
         return body
@@ -414,7 +492,8 @@ class Viewer:
         self._set_param("drag", drag)
 
     def set_slider(self, field: str, value: float) -> None:
-        """Move the slider of PhysicsParams `field` to `value`, in the unit the slider shows."""
+        """Move the slider of PhysicsParams `field` (or of a BODY_SLIDERS attribute) to
+        `value`, in the unit the slider shows."""
         _, log = self._slider_units[field]
         self.sliders[field].set_val(np.log10(value) if log else value)
 
@@ -425,6 +504,12 @@ class Viewer:
 
     def _on_slider(self, field: str, position: float) -> None:
         self._set_param(field, self.slider_value(field))
+
+    def _on_body_slider(self, name: str, position: float) -> None:
+        _, _, low, high, _ = next(row for row in BODY_SLIDERS if row[0] == name)
+        # 10 ** position may round past the range's ends, which the slider itself keeps.
+        value = min(max(self.slider_value(name), low), high)
+        self.set_bending_stiffness(**{name.split("_")[0]: value})
 
     def _set_param(self, field: str, value: float) -> None:
         """Change one PhysicsParams field for the scene and the bodies created later."""

@@ -336,3 +336,19 @@ def test_a_target_point_is_marked_where_the_camera_sees_it():
     for bad in [(0.0, 1.0), (0.0, np.nan, 0.0)]:
         with pytest.raises(ValueError, match="target_point"):
             renderer.render(body.positions, target_point=bad)
+
+
+def test_a_cloth_lying_on_a_cube_covers_its_top():
+    from msenv.render.renderer import FACE
+
+    cube = Body.cube().translated((-0.5, 0.0, -0.5))
+    cloth = Body.cloth(2.0, 2.0, 16, 16, origin=(-1.0, 1.01, -1.0))
+    scene = Body.combine(cube, cloth)
+    renderer = Renderer(scene, width=2 * SIZE, height=2 * SIZE, style="shaded",
+                        show_springs_on_shaded=False)
+    light = np.array([0.6, 1.0, 0.8]) / np.linalg.norm([0.6, 1.0, 0.8])
+    top = (renderer.ambient + renderer.diffuse * light[1]) * np.array(FACE)  # lit from above
+    alone = Renderer(cube, width=2 * SIZE, height=2 * SIZE, style="shaded",
+                     show_springs_on_shaded=False)
+    assert colour_pixels(alone.render(cube.positions), top).sum() > 500
+    assert colour_pixels(renderer.render(scene.positions), top).sum() == 0

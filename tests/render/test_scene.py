@@ -56,3 +56,15 @@ def test_a_body_without_cells_counts_by_its_springs():
     assert rod.positions[:, 1] == pytest.approx([DROP_HEIGHT, DROP_HEIGHT])
     cube = scene.add(Body.cube())  # over the rod's middle, where it has no particle
     assert cube.positions[:, 1].min() == pytest.approx(2 * DROP_HEIGHT)
+
+
+def test_a_clearance_holds_a_body_that_much_higher():
+    scene = Scene()
+    cube = scene.add(Body.cube())
+    hair = scene.add(Body.rope(1.0, 4, origin=(0.0, 0.0, 0.0)), clearance=1.0)
+    top = cube.positions[:, 1].max()  # the hair's footprint lies over the cube
+    assert hair.positions[:, 1] == pytest.approx(top + DROP_HEIGHT + 1.0)
+    for bad in (-0.1, float("inf"), "high"):
+        with pytest.raises(ValueError, match="clearance"):
+            scene.add(Body.cube(), clearance=bad)
+    assert scene.body.num_components == 2

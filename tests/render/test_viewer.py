@@ -16,8 +16,9 @@ from matplotlib.colors import to_rgb  # noqa: E402
 from msenv.physics import SpringType  # noqa: E402
 from msenv.render.renderer import SPRING_TYPE_COLORS, strain_colors  # noqa: E402
 from msenv.render.scene import DROP_HEIGHT, JITTER  # noqa: E402
-from msenv.render.viewer import (CONTROLS, MAX_ATTACHED, RATE_WINDOW, SIZE_FACTOR,  # noqa: E402
-                                 TIME_STEP_FACTOR, Viewer, instructions)
+from msenv.render.viewer import (BODY_DEFAULTS, CLOTH_CELLS, CONTROLS, HAIR_SEGMENTS,  # noqa: E402
+                                 MAX_ATTACHED, RATE_WINDOW, SIZE_FACTOR, TIME_STEP_FACTOR,
+                                 Viewer, instructions)
 
 
 @pytest.fixture
@@ -66,6 +67,102 @@ def test_four_cubes_button_adds_four_attached_cubes(viewer):
     assert len(viewer.bodies) == 2
     assert viewer.sim.body.num_particles == 8 + 18
     assert viewer.sim.body.num_cells == 1 + 4
+
+
+def run_frames(viewer, frames):
+    """The physics of `frames` viewer steps, without drawing; every state finite and stable."""
+    for _ in range(frames):
+        viewer.scene.step(viewer.substeps_per_frame)
+        assert np.isfinite(viewer.sim.x).all() and not viewer.sim.unstable[0]
+
+
+def test_cloth_button_adds_a_cloth_held_at_two_corners_that_hangs_down(viewer):
+    viewer.add_cube()
+    run_frames(viewer, 30)
+    click(viewer, "cloth")
+    assert len(viewer.bodies) == 2
+    cloth = viewer.sim.body
+    count = (CLOTH_CELLS + 1) ** 2
+    assert viewer.num_particles == 8 + count
+    assert len(cloth.surface_triangles) == 2 * CLOTH_CELLS ** 2
+    held = 8 + np.array([0, CLOTH_CELLS])  # the corners of its low-x edge
+    np.testing.assert_array_equal(np.flatnonzero(cloth.pinned), held)
+    start = viewer.sim.x[0].copy()
+    # Held its side's length above the drop height over the cube (1 m): it hangs clear.
+    assert start[8:, 1].min() == pytest.approx(1.0 + (DROP_HEIGHT + 1.0) * viewer.cube_size,
+                                               abs=0.02)
+    run_frames(viewer, 45)  # 1.5 s
+    x = viewer.sim.x[0]
+    np.testing.assert_array_equal(x[held], start[held])
+    far_edge = 8 + np.arange(count - CLOTH_CELLS - 1, count)
+    assert (start[far_edge, 1] - x[far_edge, 1]).min() > 0.5 * viewer.cube_size  # swung down
+    viewer.step()  # and draws
+
+
+def test_hair_button_adds_a_hair_clamped_at_one_end_that_bends_down(viewer):
+    press(viewer, "h")
+    assert len(viewer.bodies) == 1
+    hair = viewer.sim.body
+    assert viewer.num_particles == HAIR_SEGMENTS + 1
+    np.testing.assert_array_equal(hair.strands, viewer.bodies[0].strands)
+    assert len(hair.strands) == HAIR_SEGMENTS
+    np.testing.assert_array_equal(np.flatnonzero(hair.pinned), [0, 1])
+    start = viewer.sim.x[0].copy()
+    run_frames(viewer, 45)
+    x = viewer.sim.x[0]
+    np.testing.assert_array_equal(x[:2], start[:2])
+    assert x[-1, 1] < start[-1, 1] - 0.05
+    viewer.step()
+
+
+def hair_droop(stiffness):
+    """Mean drop in m of a new hair's tip below its root over its second second, at
+    `stiffness` E I in N m^2 set by its slider."""
+    viewer = Viewer(frame_size=(160, 120))
+    try:
+        viewer.set_slider("hair_bending_stiffness", stiffness)
+        viewer.add_hair()
+        run_frames(viewer, 30)
+        drops = []
+        for _ in range(30):
+            run_frames(viewer, 1)
+            drops.append(viewer.sim.x[0, 0, 1] - viewer.sim.x[0, -1, 1])
+        return float(np.mean(drops))
+    finally:
+        viewer.quit()
+
+
+def test_the_hair_slider_sets_the_next_hairs_bending_stiffness():
+    # A 1 m cantilever of 1.1 kg: w L^3 / (8 E I) = 0.135 m at E I = 10 N m^2 (small-
+    # deflection theory; less as it bends), nearly a hanging chain at 0.01.
+    stiff, soft = hair_droop(10.0), hair_droop(0.01)
+    assert stiff < 0.2 and soft > 0.7
+
+
+def test_bending_sliders_change_the_next_body_only(viewer):
+    assert viewer.cloth_bending_stiffness == BODY_DEFAULTS["cloth_bending_stiffness"]
+    first = viewer.add_cloth()
+    viewer.set_slider("cloth_bending_stiffness", 2.0)
+    assert viewer.sliders["cloth_bending_stiffness"].valtext.get_text() == "2 N m"
+    second = viewer.add_cloth()
+    # Square cells: each fold element K = D hz / (4 hx) = D / 4.
+    np.testing.assert_allclose(first.dihedral_stiffness, BODY_DEFAULTS["cloth_bending_stiffness"] / 4)
+    np.testing.assert_allclose(second.dihedral_stiffness, 0.5)
+    scene = viewer.sim.body.dihedral_stiffness
+    np.testing.assert_allclose(scene[:len(scene) // 2], first.dihedral_stiffness)
+    # The slider's track spans 1e-3 to 10 N m^2 on a log scale: three quarters along is 1.
+    click_at(viewer, viewer.sliders["hair_bending_stiffness"].ax, 0.75)
+    assert viewer.hair_bending_stiffness == pytest.approx(1.0, rel=0.05)
+    hair = viewer.add_hair()
+    segment = viewer.cube_size / HAIR_SEGMENTS
+    np.testing.assert_allclose(hair.rod_hinge_stiffness, viewer.hair_bending_stiffness
+                               / (2 * segment))
+    for bad in (0.0, 100.0, float("nan"), "stiff", True):
+        with pytest.raises(ValueError, match="cloth_bending_stiffness"):
+            viewer.set_bending_stiffness(cloth=bad)
+    with pytest.raises(ValueError, match="hair_bending_stiffness"):
+        viewer.set_bending_stiffness(hair=20.0)
+    assert viewer.cloth_bending_stiffness == 2.0
 
 
 def test_new_bodies_appear_above_the_scene_with_a_gap_and_at_rest(viewer):
