@@ -17,9 +17,9 @@ same B, what the env would reach with no Python around the physics. Figures comp
 other (native, its ceiling, Sync and Async at the same B) are measured interleaved, repeat by
 repeat; each is the median of its repeats.
 
-Then the robot tasks (Walker, Jumper, Carrier, Pusher), each with its defaults and random muscle
-actions: its single env, its native vector env and SyncVectorEnv at B = 1024 (16 quick),
-interleaved.
+Then the tasks of TASK_TARGETS (the robots Walker, Jumper, Carrier, Pusher with random muscle
+actions; RopeReach with random driven-end velocities), each with its defaults: its single env,
+its native vector env and SyncVectorEnv at B = 1024 (16 quick), interleaved.
 """
 
 from __future__ import annotations
@@ -39,8 +39,9 @@ SYNC_RATIO_TARGET = 100.0  # native over SyncVectorEnv at the same B
 TASK_TARGETS = {
     "msenv/Walker-v0": 300_000.0, "msenv/Jumper-v0": 300_000.0,
     "msenv/Carrier-v0": 100_000.0, "msenv/Pusher-v0": 100_000.0,  # two bodies in contact
+    "msenv/RopeReach-v0": None,  # no target of its own: only native over Sync (50x)
 }
-"""env steps/s of each robot task's native vector env at B = TASK_BATCH"""
+"""env steps/s of each task's native vector env at B = TASK_BATCH (None: no target)"""
 TASK_BATCH = 1024
 QUICK_TASK_BATCH = 16
 TASK_SYNC_RATIO_TARGET = 50.0  # each robot task's native env over SyncVectorEnv at TASK_BATCH
@@ -114,7 +115,7 @@ def native_env(num_envs: int, env_id: str = ENV_ID):
 
 
 def task_rows(quick: bool = False) -> list[dict]:
-    """The robot tasks side by side: each one's single env, native vector env and
+    """The tasks of TASK_TARGETS side by side: each one's single env, native vector env and
     SyncVectorEnv at the same B (TASK_BATCH; QUICK_TASK_BATCH when quick), the three
     interleaved."""
     import functools
@@ -136,14 +137,16 @@ def task_rows(quick: bool = False) -> list[dict]:
                            SyncVectorEnv([maker for _ in range(num_envs)]), max(3, steps // 16)))}
             rates = interleaved(runners, repeats, 0.0)
         ratio = rates["native"] / rates["sync"]
-        rows.append(dict(section="envs", name=f"{env_id}: gymnasium.make single env",
-                         num_envs=1, processes=1, env_steps_per_s=rates["single"],
-                         target=f">= {TASK_SINGLE_TARGET:,.0f} steps/s",
-                         met="yes" if rates["single"] >= TASK_SINGLE_TARGET else "no"))
+        row = dict(section="envs", name=f"{env_id}: gymnasium.make single env", num_envs=1,
+                   processes=1, env_steps_per_s=rates["single"])
+        if target is not None:  # the robot tasks' targets
+            row.update(target=f">= {TASK_SINGLE_TARGET:,.0f} steps/s",
+                       met="yes" if rates["single"] >= TASK_SINGLE_TARGET else "no")
+        rows.append(row)
         row = dict(section="envs", name=f"{env_id}: native vector env", num_envs=num_envs,
                    processes=1, env_steps_per_s=rates["native"],
                    ratio_to_single=rates["native"] / rates["single"])
-        if num_envs == TASK_BATCH:
+        if num_envs == TASK_BATCH and target is not None:
             row["target"] = f">= {target:,.0f} steps/s"
             row["met"] = "yes" if rates["native"] >= target else "no"
         rows.append(row)

@@ -3,7 +3,9 @@
 Rows: the plain-Python seed loop (the reference of `ratio_to_naive`); the Simulator over a sweep
 of B at resolution 1 and over resolutions 1 to 4 at B = 1 and 4096; the MuJoCo peer
 (`msenv.bench.mujoco_peer`) at equal total work, measured interleaved with the msenv figure it is
-compared with; the time to a first step. `scaling_figure` draws docs/scaling.png from the rows.
+compared with; muscles and contact against their passive and far-apart bodies; a 32 x 32 cloth
+and a 64-segment rope (each with and without its bending and twist) against the cube; the time
+to a first step. `scaling_figure` draws docs/scaling.png from the rows.
 """
 
 from __future__ import annotations
@@ -97,6 +99,96 @@ def muscle_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
                          passive_particle_substeps_per_s=rates["passive"],
                          cost_over_passive=cost, target="<= 1.3x",
                          met="yes" if cost <= 1.3 else "no"))
+    return rows
+
+
+CLOTH_CELLS = 32
+"""cells along each side of the cloth rows' 1 m square: 33 x 33 = 1,089 particles"""
+ROPE_SEGMENTS = 64
+"""segments of the rope rows' 1 m rope: 65 particles, 193 with its twist's ghosts"""
+THIN_PARAMS = {
+    "cloth": PhysicsParams(mass=0.001, k_regular=500.0, k_face=500.0, damping=0.01,
+                           drag=1e-4, dt=2.5e-4),
+    "rope": PhysicsParams(mass=0.004, k_regular=2000.0, damping=0.05, drag=4e-4, dt=2.5e-4),
+}
+"""the thin bodies' physics: a 1.1 kg/m^2 cloth, a 0.26 kg rope hanging 8 % longer than at
+rest, at a 0.25 ms substep, under their stretch springs' and ghosts' stability limits (a
+flagged body would be timed frozen); drag with a 10 s time constant (the default 0.1 N s/m
+would hold a 1 g particle to 0.1 m/s). A substep costs the same at any dt."""
+THIN_BODIES = {
+    "cube": "a cube (resolution 1), falling from 1 m",
+    "cloth": "32 x 32 cloth, stretch + shear springs, held at two corners",
+    "cloth, bending": "32 x 32 cloth with bending (dihedral folds), held at two corners",
+    "rope": "64-segment rope, stretch springs only, held at one end",
+    "rope, bending": "64-segment rope with bending (hinges), held at one end",
+    "rope, bending + twist": "64-segment rod with bending and twist (ghost particles), "
+                             "held at one end",
+}
+"""the rows of `thin_rows`: name -> what is timed"""
+
+
+def thin_body(name: str) -> tuple[Body, PhysicsParams]:
+    """The Body and PhysicsParams of a THIN_BODIES row: a level cloth or rope at 1.5 m that
+    swings down from its held particles (reset to level every CYCLE_SECONDS)."""
+    if name == "cube":
+        return Body.cube().translated((0.0, 1.0, 0.0)), PhysicsParams()
+    if name.startswith("cloth"):
+        bending = {"bending_stiffness": 1e-4} if "bending" in name else {}
+        cloth = Body.cloth(1.0, 1.0, CLOTH_CELLS, CLOTH_CELLS, origin=(0.0, 1.5, 0.0), **bending)
+        return cloth.with_pinned([0, CLOTH_CELLS]), THIN_PARAMS["cloth"]
+    mechanics = {}
+    if "bending" in name:
+        mechanics["bending_stiffness"] = 1e-3
+    if "twist" in name:
+        mechanics["twisting_stiffness"] = 1e-3
+    rope = Body.rope(1.0, ROPE_SEGMENTS, origin=(0.0, 1.5, 0.0), **mechanics)
+    return rope.with_pinned([0]), THIN_PARAMS["rope"]
+
+
+def thin_runner(name: str, num_envs: int):
+    """(run, work): Simulator.step(10) on B copies of a THIN_BODIES row, reset every
+    CYCLE_SECONDS as the cube rows are (tests/bench checks that no body goes unstable over
+    a cycle)."""
+    from msenv.bench.mujoco_peer import CYCLE_SECONDS
+
+    body, params = thin_body(name)
+    sim = Simulator(body, params, num_envs=num_envs)
+    sim.step(SUBSTEPS_PER_CALL)  # compile or load the kernel outside the timing
+    cycle = round(CYCLE_SECONDS / (params.dt * SUBSTEPS_PER_CALL))
+    calls = 0
+
+    def run():
+        nonlocal calls
+        sim.step(SUBSTEPS_PER_CALL)
+        calls += 1
+        if calls == cycle:
+            calls = 0
+            sim.reset()
+
+    return run, num_envs * body.num_particles * SUBSTEPS_PER_CALL
+
+
+THIN_TARGET = 2.0
+"""the cloth's and rope's cost per particle-substep over the cube's, at most"""
+
+
+def thin_rows(quick: bool, repeats: int, min_seconds: float) -> list[dict]:
+    """The cloth and rope rows against the cube at the same B, all measured interleaved."""
+    rows = []
+    for num_envs in ((1, 16) if quick else (1, 64, 1024)):
+        rates = interleaved({name: thin_runner(name, num_envs) for name in THIN_BODIES},
+                            repeats, min_seconds)
+        for name, what in THIN_BODIES.items():
+            particles = thin_body(name)[0].num_particles
+            row = dict(section="physics", name=f"msenv {what}", engine="msenv-thin", body=name,
+                       particles=particles, num_envs=num_envs, threads=_threads(num_envs),
+                       particle_substeps_per_s=rates[name],
+                       body_substeps_per_s=rates[name] / particles)
+            if name != "cube":
+                cost = rates["cube"] / rates[name]
+                row.update(cost_over_cube=cost, target=f"<= {THIN_TARGET:g}x",
+                           met="yes" if cost <= THIN_TARGET else "no")
+            rows.append(row)
     return rows
 
 
@@ -298,6 +390,7 @@ def run(quick: bool = False) -> list[dict]:
     rows += peer_rows(quick, measured)
     rows += muscle_rows(quick, repeats, min_seconds)
     rows += contact_rows(quick, repeats, min_seconds)
+    rows += thin_rows(quick, repeats, min_seconds)
     with tempfile.TemporaryDirectory() as empty_cache:
         cold = first_call_seconds(empty_cache)
         warm = first_call_seconds(empty_cache)

@@ -20,7 +20,8 @@ ENVS = {
     ("Gymnasium SyncVectorEnv over gymnasium.make", 64),
     ("Gymnasium AsyncVectorEnv over gymnasium.make", 2),
     *((f"{env_id}: {kind}", 1 if kind.startswith("gymnasium.make") else 16)
-      for env_id in ("msenv/Walker-v0", "msenv/Jumper-v0", "msenv/Carrier-v0", "msenv/Pusher-v0")
+      for env_id in ("msenv/Walker-v0", "msenv/Jumper-v0", "msenv/Carrier-v0", "msenv/Pusher-v0",
+                     "msenv/RopeReach-v0")
       for kind in ("gymnasium.make single env", "native vector env", "Gymnasium SyncVectorEnv")),
 }
 TRAIN_KINDS = ("DummyVecEnv", "SubprocVecEnv", "msenv.sb3.make_vec_env")
@@ -76,6 +77,14 @@ def test_physics_rows(result):
         if row["engine"] == "msenv-contact":  # measured against the same bodies far apart
             assert row["contact_over_apart"] == pytest.approx(
                 row["particle_substeps_per_s"] / row["apart_particle_substeps_per_s"])
+    thin = [(r["body"], r["num_envs"]) for r in rows if r["engine"] == "msenv-thin"]
+    assert thin == [(name, b) for b in (1, 16) for name in physics.THIN_BODIES]
+    cubes = {r["num_envs"]: r for r in rows if r["engine"] == "msenv-thin" and r["body"] == "cube"}
+    for row in rows:
+        if row["engine"] == "msenv-thin" and row["body"] != "cube":  # against the cube's cost
+            assert row["cost_over_cube"] == pytest.approx(
+                cubes[row["num_envs"]]["particle_substeps_per_s"] / row["particle_substeps_per_s"])
+            assert row["met"] in ("yes", "no")
     mujoco = [r for r in rows if r["engine"] == "mujoco"]
     if not mujoco_peer.available():
         assert [r["note"] for r in mujoco] == [mujoco[0]["note"]]
@@ -146,3 +155,17 @@ def test_mujoco_rows_skip_without_mujoco(monkeypatch):
     monkeypatch.setattr(mujoco_peer, "mujoco", None)
     rows = physics.peer_rows(True, {})
     assert len(rows) == 1 and "mujoco not installed" in rows[0]["note"]
+
+
+@pytest.mark.parametrize("name", list(physics.THIN_BODIES))
+def test_the_cloth_and_rope_rows_bodies_stay_stable_over_a_cycle(name):
+    # The rows time whatever state the bodies are in; a body flagged unstable is put back
+    # to its last good state every substep and would be timed frozen.
+    from msenv.bench.mujoco_peer import CYCLE_SECONDS
+    from msenv.physics import Simulator
+
+    body, params = physics.thin_body(name)
+    sim = Simulator(body, params)
+    sim.step(round(CYCLE_SECONDS / params.dt))
+    assert not sim.unstable[0]
+    assert (sim.x[0, :, 1] < body.positions[:, 1].max() - 0.2).any()  # it swung or fell
