@@ -111,8 +111,8 @@ class Renderer:
             ambient + diffuse * |n . light|, edged darker (its wireframe), and drawn in both
             views (under the springs and masses in the springs view).
 
-    Identical positions (and target heights) give identical frames: the camera is a function of
-    them alone.
+    Identical positions (and target heights and points) give identical frames: the camera is a
+    function of them alone.
     """
 
     def __init__(self, body: Body | None, width: int = 480, height: int = 480,

@@ -6,8 +6,9 @@ for the particle mass and the three spring constants. Here it is a matplotlib wi
 drawn by `Renderer` and shown with imshow, next to `matplotlib.widgets` buttons and sliders.
 Besides the seed's bodies it creates any number (1 to MAX_ATTACHED) of attached cubes in a row,
 a tower or a slab, a cloth hung from two corners and a hair (a rope with a bending stiffness)
-held at one end, with sliders for their bending stiffnesses. The bodies collide: each new one is dropped from above the scene and lands on
-the bodies already there (`msenv.render.scene.Scene`).
+clamped at one end, with sliders for their bending stiffnesses. The bodies collide: each new one
+is dropped from above the scene and lands on the bodies already there
+(`msenv.render.scene.Scene`).
 
 All the behaviour is in `Viewer`'s methods; the buttons, sliders, keys and the animation timer only
 call them, so tests drive the viewer headless with the Agg backend (and a fake clock).
@@ -48,9 +49,11 @@ HAIR_SEGMENTS = 10
 THIN_MASS = 0.1
 """a cloth's and a hair's particle masses relative to the particle mass (a cloth's edges and
 corners lighter still, as Body.cloth lumps them): a 1 m cloth weighs what 10 cube particles
-do, and a 1 m hair hangs 5 % longer than at rest at the default 2,000 N/m. Lighter, the
-scene's spring damping (5 N s/m per spring, made for 1 kg particles) would pass semi-implicit
-Euler's limit at the 1 ms step (dt < 2 m / c summed over a particle's springs)."""
+do, and a 1 m hair's top segment stretches 5 % at the default 2,000 N/m. Much lighter, the
+scene's spring damping (5 N s/m per spring, made for 1 kg particles) passes semi-implicit
+Euler's limit dt < 2 m / c (c summed over a particle's springs): a cloth's corner, 0.025 of
+the particle mass on three springs, passes it at 1 ms below a particle mass of about 0.3 kg
+(the mass slider goes down to 0.1: the status line then says to lower the time step)."""
 
 # (name, button label, keys, Viewer method, description): the buttons, in the order of the
 # instructions; those in ATTACHED_CONTROLS sit beside the scene, the others down the left side.

@@ -146,7 +146,8 @@ def test_bending_sliders_change_the_next_body_only(viewer):
     assert viewer.sliders["cloth_bending_stiffness"].valtext.get_text() == "2 N m"
     second = viewer.add_cloth()
     # Square cells: each fold element K = D hz / (4 hx) = D / 4.
-    np.testing.assert_allclose(first.dihedral_stiffness, BODY_DEFAULTS["cloth_bending_stiffness"] / 4)
+    np.testing.assert_allclose(first.dihedral_stiffness,
+                               BODY_DEFAULTS["cloth_bending_stiffness"] / 4)
     np.testing.assert_allclose(second.dihedral_stiffness, 0.5)
     scene = viewer.sim.body.dihedral_stiffness
     np.testing.assert_allclose(scene[:len(scene) // 2], first.dihedral_stiffness)
