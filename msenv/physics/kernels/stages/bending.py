@@ -25,16 +25,16 @@ moving in opposite directions), so dt < 2 / w = 0.5 sqrt(m l^3 / EI); RK4's limi
 times that, explicit Euler needs beta > dt / 2, implicit Euler has no such limit.
 
 A body without rod hinges never compiles this stage (`bending_stage`, `bending_operator`
-choose by the type of the stiffness array, as contact_stage does).
+choose by the type of the stiffness array: stages/optional.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types, uint64
-from numba.extending import overload
+from numba import njit, uint64
 
 from msenv.physics.kernels.layout import DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.stages.optional import only_with_elements
 
 
 @njit(inline="always", **JIT)
@@ -160,37 +160,9 @@ def add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1
                         s * (gaz - gbz), s * gbx, s * gby, s * gbz))
 
 
-def bending_stage(state, hinges, stiffness, prm, nb, b0, b1, f):
-    """add_bending for a body with rod hinges, nothing otherwise.
-
-    Chosen when the caller compiles, by the type of `stiffness`: the Simulator passes a 1-D
-    (H,) array for a body with hinges and a 2-D empty one otherwise, whose kernels then never
-    compile this stage."""
-
-
-@overload(bending_stage, jit_options=JIT)
-def _bending_stage(state, hinges, stiffness, prm, nb, b0, b1, f):
-    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
-        def rod(state, hinges, stiffness, prm, nb, b0, b1, f):
-            add_bending(state, hinges, stiffness, prm, nb, b0, b1, f)
-        return rod
-
-    def no_hinges(state, hinges, stiffness, prm, nb, b0, b1, f):
-        pass
-    return no_hinges
-
-
-def bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
-    """add_bending_operator for a body with rod hinges, nothing otherwise (as bending_stage)."""
-
-
-@overload(bending_operator, jit_options=JIT)
-def _bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
-    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
-        def rod(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
-            add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1)
-        return rod
-
-    def no_hinges(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
-        pass
-    return no_hinges
+bending_stage = only_with_elements(
+    add_bending, 2, "add_bending for a body with rod hinges (its stiffness, argument 2, (H,)), "
+    "nothing otherwise.")
+bending_operator = only_with_elements(
+    add_bending_operator, 4, "add_bending_operator for a body with rod hinges, nothing "
+    "otherwise.")

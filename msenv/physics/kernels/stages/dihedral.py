@@ -32,16 +32,16 @@ stiffness (Body.cloth).
 As for bending: Rayleigh damping beta (PhysicsParams.stiffness_damping) adds -2 K beta
 (grad phi . v) grad phi, and the implicit solve takes the Gauss-Newton stiffness
 2 K grad phi grad phi^T (rank one, positive semi-definite). A body without elements never
-compiles this stage (by the type of the stiffness array, as contact_stage).
+compiles this stage (by the type of the stiffness array: stages/optional.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types, uint64
-from numba.extending import overload
+from numba import njit, uint64
 
 from msenv.physics.kernels.layout import DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.stages.optional import only_with_elements
 
 
 @njit(inline="always", **JIT)
@@ -156,34 +156,9 @@ def add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0,
                          d1, d2, d3, d4)
 
 
-def dihedral_stage(state, elements, stiffness, prm, nb, b0, b1, f):
-    """add_dihedrals for a body with dihedral elements, nothing otherwise (chosen by the type
-    of `stiffness`: (D,) with elements, a 2-D empty array without)."""
-
-
-@overload(dihedral_stage, jit_options=JIT)
-def _dihedral_stage(state, elements, stiffness, prm, nb, b0, b1, f):
-    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
-        def with_elements(state, elements, stiffness, prm, nb, b0, b1, f):
-            add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f)
-        return with_elements
-
-    def without(state, elements, stiffness, prm, nb, b0, b1, f):
-        pass
-    return without
-
-
-def dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
-    """add_dihedral_operator for a body with dihedral elements, nothing otherwise."""
-
-
-@overload(dihedral_operator, jit_options=JIT)
-def _dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
-    if isinstance(stiffness, types.Array) and stiffness.ndim == 1:
-        def with_elements(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
-            add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1)
-        return with_elements
-
-    def without(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
-        pass
-    return without
+dihedral_stage = only_with_elements(
+    add_dihedrals, 2, "add_dihedrals for a body with dihedral elements (their stiffness, "
+    "argument 2, (D,)), nothing otherwise.")
+dihedral_operator = only_with_elements(
+    add_dihedral_operator, 4, "add_dihedral_operator for a body with dihedral elements, "
+    "nothing otherwise.")
