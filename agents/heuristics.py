@@ -222,3 +222,47 @@ class RopeReachController:
         velocity = self.kp * goal_offset
         velocity[:, [0, 2]] += self.swing * (free - held)[:, [0, 2]]
         return np.clip(velocity / self.max_speed, -1.0, 1.0)
+
+
+# ------------------------------------------------------------------ driven cloth
+class ClothFoldController:
+    """ClothFold actions (E, 6) from observations (E, D): carry each held corner over the fold
+    line to its mirror corner along a half ellipse, lifting first and lowering last.
+
+    The mirror corners (held corner + `corner_offsets`) give the edge the fold brings the held
+    edge onto, and the fold direction n (horizontal, across that edge, towards the cloth's
+    centroid). A corner at signed distance u from the fold line (u = n . (corner - mirror) -
+    half, half = side / 2) and height y is on the half ellipse u = half cos t, y = lift sin t
+    at t = atan2(y / lift, u / half), t = 0 at the start and pi on the mirror corner; the
+    controller aims at the point of that ellipse `sweep` seconds ahead, t + pi control_dt /
+    sweep, keeps the corner above the line through its mirror corner along n, and stays on
+    the mirror corner once there. The action is that velocity over max_speed, clipped.
+    """
+
+    def __init__(self, sweep: float = 1.2, lift: float = 0.15, side: float = 0.3,
+                 max_speed: float = 0.5, control_dt: float = 0.02, layout: dict | None = None):
+        self.sweep, self.lift, self.half = float(sweep), float(lift), 0.5 * float(side)
+        self.max_speed, self.control_dt = float(max_speed), float(control_dt)
+        self.layout = _layout_of("msenv/ClothFold-v0") if layout is None else layout
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        layout = self.layout
+        centroid = obs[:, layout["centroid"]].astype(np.float64)
+        positions = obs[:, layout["positions"]].reshape(len(obs), -1, 3).astype(np.float64)
+        offsets = obs[:, layout["corner_offsets"]].reshape(len(obs), 2, 3).astype(np.float64)
+        side = round(np.sqrt(positions.shape[1]))  # particles along an edge
+        held = centroid[:, None] + positions[:, [-side, -1]]  # the last row's two ends
+        mirrors = held + offsets
+        edge = mirrors[:, 1] - mirrors[:, 0]
+        normal = np.stack([edge[:, 2], np.zeros(len(obs)), -edge[:, 0]], axis=1)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        inward = ((centroid - mirrors.mean(axis=1)) * normal).sum(axis=1)
+        normal *= np.where(inward < 0.0, -1.0, 1.0)[:, None]
+        relative = held - mirrors  # (E, 2, 3)
+        u = (relative * normal[:, None]).sum(axis=2) - self.half
+        t = np.arctan2(relative[..., 1] / self.lift, u / self.half)
+        t = np.clip(np.where(t < 0.0, 0.0, t) + np.pi * self.control_dt / self.sweep, 0.0, np.pi)
+        aim = (self.half * (1.0 + np.cos(t)))[..., None] * normal[:, None]
+        aim[..., 1] = self.lift * np.sin(t)
+        velocity = (aim - relative) / self.control_dt
+        return np.clip(velocity.reshape(len(obs), 6) / self.max_speed, -1.0, 1.0)

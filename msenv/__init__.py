@@ -50,3 +50,9 @@ register(
     vector_entry_point="msenv.envs:make_rope_reach_vector",
     max_episode_steps=250,
 )
+register(
+    id="msenv/ClothFold-v0",
+    entry_point="msenv.envs:make_cloth_fold",
+    vector_entry_point="msenv.envs:make_cloth_fold_vector",
+    max_episode_steps=100,  # 2 s: a fold takes about one
+)

@@ -12,10 +12,12 @@ import inspect
 from msenv.envs.env import MassSpringEnv
 from msenv.envs.vector_env import (ENV_ARGUMENTS, MassSpringVectorEnv, arguments_table,
                                    observation_layout)
-from msenv.tasks import Carrier, HoldHeight, Jumper, Pusher, RopeReach, SoftLanding, Walker
+from msenv.tasks import (Carrier, ClothFold, HoldHeight, Jumper, Pusher, RopeReach, SoftLanding,
+                         Walker)
 
 TASKS = {"soft_landing": SoftLanding, "hold_height": HoldHeight, "walker": Walker,
-         "jumper": Jumper, "carrier": Carrier, "pusher": Pusher, "rope_reach": RopeReach}
+         "jumper": Jumper, "carrier": Carrier, "pusher": Pusher, "rope_reach": RopeReach,
+         "cloth_fold": ClothFold}
 """factory name (make_<name>, make_<name>_vector) -> task class"""
 
 __all__ = ["MassSpringEnv", "MassSpringVectorEnv", "observation_layout", "env_parameters",

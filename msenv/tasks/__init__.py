@@ -2,6 +2,7 @@
 
 from msenv.tasks.base import Task
 from msenv.tasks.carrier import Carrier
+from msenv.tasks.cloth_fold import ClothFold
 from msenv.tasks.hold_height import HoldHeight
 from msenv.tasks.jumper import Jumper
 from msenv.tasks.pusher import Pusher
@@ -11,4 +12,4 @@ from msenv.tasks.soft_landing import SoftLanding
 from msenv.tasks.walker import Walker
 
 __all__ = ["Task", "RobotTask", "BoxTask", "SoftLanding", "HoldHeight", "Walker", "Jumper",
-           "Carrier", "Pusher", "RopeReach"]
+           "Carrier", "Pusher", "RopeReach", "ClothFold"]

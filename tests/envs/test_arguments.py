@@ -14,11 +14,13 @@ from hypothesis import strategies as st
 import msenv  # noqa: F401  (registers the ids)
 from msenv.envs import ENV_ARGUMENTS, env_parameters, make_hold_height, make_soft_landing_vector
 from msenv.physics import Body, PhysicsParams, Simulator
-from msenv.tasks import Carrier, HoldHeight, Jumper, Pusher, RopeReach, SoftLanding, Walker
+from msenv.tasks import (Carrier, ClothFold, HoldHeight, Jumper, Pusher, RopeReach, SoftLanding,
+                         Walker)
 
 IDS = {"msenv/SoftLanding-v0": SoftLanding, "msenv/HoldHeight-v0": HoldHeight,
        "msenv/Walker-v0": Walker, "msenv/Jumper-v0": Jumper, "msenv/Carrier-v0": Carrier,
-       "msenv/Pusher-v0": Pusher, "msenv/RopeReach-v0": RopeReach}
+       "msenv/Pusher-v0": Pusher, "msenv/RopeReach-v0": RopeReach,
+       "msenv/ClothFold-v0": ClothFold}
 
 
 @pytest.mark.parametrize(

@@ -227,7 +227,7 @@ def test_human_render_mode_shows_frames_headless():
 
 
 @pytest.mark.parametrize("task", ["SoftLanding", "HoldHeight", "Walker", "Jumper", "Carrier",
-                                  "Pusher", "RopeReach"])
+                                  "Pusher", "RopeReach", "ClothFold"])
 def test_task_docstrings_follow_gymnasiums_format(task):
     import msenv.tasks
 
