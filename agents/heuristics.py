@@ -233,13 +233,19 @@ class ClothFoldController:
     edge onto, and the fold direction n (horizontal, across that edge, towards the cloth's
     centroid). A corner at signed distance u from the fold line (u = n . (corner - mirror) -
     half, half = side / 2) and height y is on the half ellipse u = half cos t, y = lift sin t
-    at t = atan2(y / lift, u / half), t = 0 at the start and pi on the mirror corner; the
-    controller aims at the point of that ellipse `sweep` seconds ahead, t + pi control_dt /
-    sweep, keeps the corner above the line through its mirror corner along n, and stays on
-    the mirror corner once there. The action is that velocity over max_speed, clipped.
+    at t = atan2(y / lift, u / half), t = 0 at the start and pi on the mirror corner; each
+    step the controller aims at the ellipse's point t + pi control_dt / sweep (the pace that
+    sweeps it in `sweep` s), in the vertical plane through the mirror corner along n, and
+    stays on the mirror corner once there. The action is that velocity over max_speed,
+    clipped: at the default sweep of 0.5 s the corners move at the speed limit near the top.
+    sweep in s, lift in m, side in m (ClothFold's `side`). The defaults are the best of two
+    4 x 4 grids on seeds 0-7 (lift 0.06-0.12 m by sweep 0.6-1.2 s, then 0.10-0.16 m by
+    0.4-0.7 s: -4.27 there, every one of the second grid folding); a high lift (0.18 m) fails,
+    as do some low, slow ones (0.06 m at 1.2 s, 0.08 m at 1.0-1.2 s). For another `side`, a
+    lift of about 0.4 side suits (tested at 0.25 and 0.4 m).
     """
 
-    def __init__(self, sweep: float = 1.2, lift: float = 0.15, side: float = 0.3,
+    def __init__(self, sweep: float = 0.5, lift: float = 0.12, side: float = 0.3,
                  max_speed: float = 0.5, control_dt: float = 0.02, layout: dict | None = None):
         self.sweep, self.lift, self.half = float(sweep), float(lift), 0.5 * float(side)
         self.max_speed, self.control_dt = float(max_speed), float(control_dt)

@@ -18,8 +18,8 @@ defaults, not env arguments) are absolute. So the mass scale is chosen for the f
 corner particle weighs mass / 4, and symplectic Euler damps the floor's 200 N s/m stably for
 dt < 2 m / c, 1.25 ms at 0.25 kg. The stretch springs (k/m = 40,000 s^-2: a 3 cm spring's
 mode, 2 sqrt(k / m_corner) = 800 rad/s, is resolved by the 1 ms substep, 0.8 of the limit
-of 2) keep a corner that lifts half the cloth within about 12 % strain while it swings up
-and 1 % at rest; the shear springs, half as stiff, carry the cloth hanging from a corner
+of 2) keep a corner that lifts half the cloth within 15 % strain while it swings up
+and 0.6 % at rest; the shear springs, half as stiff, carry the cloth hanging from a corner
 along its diagonal. damping 2 N s/m (under 1 % of a spring's critical damping) calms the
 stretch waves, drag 1 N s/m per particle (a 1 s time constant) the swinging flap."""
 
@@ -75,23 +75,23 @@ class ClothFold(Task):
     - `displacement`: -displacement_weight (1.2, SoftGym's) times the mean distance (m) of
       the other half's particles, i < cells / 2, from where they lay at the start;
     - `unstable`, `escaped`: -10 if the simulation blows up or the cloth leaves the arena.
-    A cloth left lying scores -18 (100 steps of 0.18 m); the scripted fold, which spends
-    about 1.2 s folding, about -6.8.
+    A cloth left lying scores -18 (100 steps of 0.18 m); the scripted fold, done in 0.7 s,
+    about -4.3.
 
     ## Starting State
     The cloth lies flat at rest on the floor (y = 0; its weight sinks it 0.2 mm into the
-    penalty floor within the first step), centred at (sx, 0, sz) and turned about the
+    penalty floor within a few steps), centred at (sx, 0, sz) and turned about the
     vertical by yaw, with yaw uniform in [-max_yaw, max_yaw] (0.25 rad, 14 degrees) and sx, sz
     uniform in [-max_shift, max_shift] (5 cm).
 
     ## Episode End
     Truncated after 100 steps (2 s) by `gymnasium.make`'s TimeLimit, a success
     (`is_success`) when the cloth is folded then: the mean pair distance below `tolerance`
-    (3 cm; the scripted fold ends at 0.5 mm, random actions never come within 13 cm) and
+    (3 cm; the scripted fold ends within 0.4 mm, random actions never come within 12 cm) and
     the other half's mean displacement below `displacement_tolerance` (2 cm; the scripted
-    fold moves it 4 mm). There is no early success: a fold must be held to the end.
-    Terminated early, as a failure, when the simulation becomes unstable or the cloth
-    leaves the arena.
+    fold moves it 5 mm at most, 2 mm by the end). There is no early success: a fold must
+    be held to the end. Terminated early, as a failure, when the simulation becomes
+    unstable or the cloth leaves the arena.
 
     ## Arguments
     This task's keyword arguments (the env's own, shared by every task, follow in the

@@ -242,3 +242,12 @@ def test_the_scripted_fold_succeeds_and_random_and_still_actions_do_not():
     for name in ("random", "still"):
         assert not results[name][1].any()
         assert returns.mean() > results[name][0].mean() + 8
+
+
+@pytest.mark.parametrize("kwargs", [dict(side=0.25), dict(side=0.4, cells=6), dict(cells=14)])
+def test_the_scripted_fold_reads_the_cloths_size_from_the_observation(kwargs):
+    side = kwargs.get("side", 0.3)
+    layout = gym.make(ENV_ID, **kwargs).unwrapped.observation_layout
+    controller = ClothFoldController(side=side, lift=0.4 * side, layout=layout)
+    _, success, _ = first_episodes(controller, HELD_OUT[:4], ENV_ID, **kwargs)
+    assert success.all()
