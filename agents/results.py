@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.config import bundled_configs, load_config
-from agents.heuristics import (GAITS, LandingSchedule, RopeReachController,
+from agents.heuristics import (GAITS, ClothFoldController, LandingSchedule, RopeReachController,
                                best_constant_stiffness, episode_returns, hold_height_pd,
                                jump_pulse, muscles_at_rest, periodic_gait, random_policy)
 from agents.train import _parse_override
@@ -42,8 +42,11 @@ TASKS = {
     "msenv/Carrier-v0": ("ppo_carrier",),
     "msenv/Pusher-v0": ("ppo_pusher",),
     "msenv/RopeReach-v0": ("ppo_rope_reach",),
+    "msenv/ClothFold-v0": ("ppo_cloth_fold",),
 }
 """each task's learned configs (configs/<name>.yaml)"""
+ACTIONS = {"msenv/ClothFold-v0": 6}
+"""the action sizes of the other tasks that are not 3 (two held corners)"""
 MUSCLES = {"msenv/Walker-v0": 5, "msenv/Jumper-v0": 4, "msenv/Carrier-v0": 5,
            "msenv/Pusher-v0": 5}
 """the robot tasks' action sizes (their default robots' muscles)"""
@@ -63,7 +66,8 @@ def _row(name, returns, success, command, train_s=None):
 def heuristic_rows(env_id: str) -> list[dict]:
     """Random and the heuristic controllers of `env_id`, on the evaluation episodes."""
     rows = []
-    returns, success = episode_returns(random_policy(MUSCLES.get(env_id, 3)), EVAL_SEEDS, env_id)
+    returns, success = episode_returns(random_policy(MUSCLES.get(env_id, ACTIONS.get(env_id, 3))),
+                                      EVAL_SEEDS, env_id)
     rows.append(_row("random", returns, success, "python -m agents.results --skip-train"))
     if env_id in MUSCLES:
         returns, success = episode_returns(muscles_at_rest(MUSCLES[env_id]), EVAL_SEEDS, env_id)
@@ -84,6 +88,14 @@ def heuristic_rows(env_id: str) -> list[dict]:
         returns, success = episode_returns(RopeReachController(), EVAL_SEEDS, env_id)
         rows.append(_row("scripted controller (heuristic)", returns, success,
                          "agents.heuristics.RopeReachController"))
+    elif env_id == "msenv/ClothFold-v0":
+        # the held corners' velocities: zero actions leave the cloth lying flat
+        returns, success = episode_returns(muscles_at_rest(6), EVAL_SEEDS, env_id)
+        rows.append(_row("still (zero actions)", returns, success,
+                         "agents.heuristics.muscles_at_rest(6)"))
+        returns, success = episode_returns(ClothFoldController(), EVAL_SEEDS, env_id)
+        rows.append(_row("scripted fold (heuristic)", returns, success,
+                         "agents.heuristics.ClothFoldController"))
     elif env_id == "msenv/HoldHeight-v0":
         returns, success = episode_returns(hold_height_pd, EVAL_SEEDS, env_id)
         rows.append(_row("PD controller (heuristic)", returns, success,

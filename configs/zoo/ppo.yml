@@ -99,3 +99,17 @@ msenv/RopeReach-v0:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"
+msenv/ClothFold-v0:
+  n_envs: 32
+  n_timesteps: !!float 7e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 128
+  batch_size: 512
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"

@@ -13,7 +13,8 @@ CONFIGS = sorted(Path(__file__).resolve().parents[2].joinpath("configs").glob("*
 def test_there_are_ppo_and_sac_configs_for_both_tasks_and_ppo_for_the_robots():
     names = {path.stem for path in CONFIGS}
     assert {"ppo_hold_height", "sac_hold_height", "ppo_soft_landing", "sac_soft_landing",
-            "ppo_walker", "ppo_jumper", "ppo_carrier", "ppo_pusher", "ppo_rope_reach"} <= names
+            "ppo_walker", "ppo_jumper", "ppo_carrier", "ppo_pusher", "ppo_rope_reach",
+            "ppo_cloth_fold"} <= names
 
 
 def test_every_registered_task_has_a_results_table_with_its_configs():
