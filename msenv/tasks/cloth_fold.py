@@ -152,7 +152,11 @@ class ClothFold(Task):
         # The moving half is i > cells / 2 (the held edge i = cells), the fixed half its
         # mirror image i < cells / 2 across the fold line i = cells / 2, pair by pair.
         self.moving = grid[half + 1:].ravel()
+        """(H,) particles of the held half, row by row"""
         self.fixed = grid[half - 1::-1][:half].ravel()
+        """(H,) their mirror images in the other half, pair by pair"""
+        # The same halves as runs of rows of the grid, so that the reward reads them as views.
+        self._halves = slice((half + 1) * n, n * n), slice(0, half * n), (half, n)
         self.held = np.array([grid[-1, 0], grid[-1, -1]])
         self.held_mirrors = np.array([grid[0, 0], grid[0, -1]])
 
@@ -169,10 +173,17 @@ class ClothFold(Task):
 
     def bind(self, body, num_envs, control_dt, action_mode):
         super().bind(body, num_envs, control_dt, action_mode)
-        self.starts = np.zeros((num_envs, body.num_particles, 3))
+        # Each env's start, kept particle by particle as the simulator stores its state: (N,
+        # 3, B), so that the reward reads every env's particle at once, contiguously.
+        self._starts = np.zeros((body.num_particles, 3, num_envs))
         self._flat = np.array(body.positions, dtype=np.float64)
         self._at_rest = np.zeros_like(self._flat)
         self._flat.flags.writeable = self._at_rest.flags.writeable = False
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(B, N, 3) each env's particle positions in m at the start of its episode."""
+        return self._starts.transpose(2, 0, 1)
 
     def initial_state(self, index, rng):
         yaw = rng.uniform(-self.max_yaw, self.max_yaw)
@@ -180,20 +191,25 @@ class ClothFold(Task):
         c, s = np.cos(yaw), np.sin(yaw)
         rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
         start = self._flat @ rotation.T + np.array([shift[0], 0.0, shift[1]])
-        self.starts[index] = start
+        self._starts[:, :, index] = start
         return start, self._at_rest
 
     def fold_errors(self, sim):
         """(B,) mean pair distance in m and (B,) mean displacement of the fixed half in m."""
-        x = sim.x
-        pairs = np.linalg.norm(x[:, self.moving] - x[:, self.fixed], axis=2).mean(axis=1)
-        moved = np.linalg.norm(x[:, self.fixed] - self.starts[:, self.fixed], axis=2).mean(axis=1)
+        moving, fixed, rows = self._halves
+        x = sim.x.transpose(1, 2, 0)  # (N, 3, B): the simulator's storage, not a copy
+        shape = rows + (3, self.num_envs)
+        # Row i of the held half pairs with row cells - i: the fixed half's rows reversed.
+        gap = x[moving].reshape(shape) - x[fixed].reshape(shape)[::-1]
+        pairs = np.sqrt((gap * gap).sum(axis=2)).mean(axis=(0, 1))
+        shift = x[fixed] - self._starts[fixed]
+        moved = np.sqrt((shift * shift).sum(axis=1)).mean(axis=0)
         return pairs, moved
 
     def extras(self, sim):
         extras = np.empty((self.num_envs, 8))
         extras[:, 0], extras[:, 1] = self.fold_errors(sim)
-        offsets = self.starts[:, self.held_mirrors] - sim.x[:, self.held]
+        offsets = self._starts[self.held_mirrors].transpose(2, 0, 1) - sim.x[:, self.held]
         extras[:, 2:] = offsets.reshape(self.num_envs, 6)
         return extras
 
