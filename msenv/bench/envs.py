@@ -39,6 +39,7 @@ SYNC_RATIO_TARGET = 100.0  # native over SyncVectorEnv at the same B
 TASK_TARGETS = {
     "msenv/Walker-v0": 300_000.0, "msenv/Jumper-v0": 300_000.0,
     "msenv/Carrier-v0": 100_000.0, "msenv/Pusher-v0": 100_000.0,  # two bodies in contact
+    "msenv/ClothFold-v0": 10_000.0,  # 121 particles, 20 substeps of 1 ms: physics-bound
 }
 """env steps/s of each robot task's native vector env at B = TASK_BATCH"""
 TASK_BATCH = 1024
