@@ -89,7 +89,7 @@ class ClothFold(Task):
     (`is_success`) when the cloth is folded then: the mean pair distance below `tolerance`
     (3 cm; the scripted fold ends within 0.4 mm, random actions never come within 12 cm) and
     the other half's mean displacement below `displacement_tolerance` (2 cm; the scripted
-    fold moves it 5 mm at most, 2 mm by the end). There is no early success: a fold must
+    fold moves it 5.4 mm at most, 2.1 mm by the end). There is no early success: a fold must
     be held to the end. Terminated early, as a failure, when the simulation becomes
     unstable or the cloth leaves the arena.
 

@@ -91,7 +91,7 @@ def test_the_configs_are_bundled_by_name():
 def test_an_unknown_config_name_lists_the_bundled_ones():
     from agents.config import config_file
 
-    with pytest.raises(ConfigError, match="bundled: demo, ppo_carrier, ppo_hold_height"):
+    with pytest.raises(ConfigError, match="bundled: demo, ppo_carrier, ppo_cloth_fold, ppo_hold_height"):
         config_file("ppo_hold_hieght")
 
 
