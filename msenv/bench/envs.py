@@ -40,6 +40,7 @@ TASK_TARGETS = {
     "msenv/Walker-v0": 300_000.0, "msenv/Jumper-v0": 300_000.0,
     "msenv/Carrier-v0": 100_000.0, "msenv/Pusher-v0": 100_000.0,  # two bodies in contact
     "msenv/RopeReach-v0": None,  # no target of its own: only native over Sync (50x)
+    "msenv/ClothFold-v0": None,  # likewise (121 particles, 20 substeps of 1 ms: physics-bound)
 }
 """env steps/s of each task's native vector env at B = TASK_BATCH (None: no target)"""
 TASK_BATCH = 1024
