@@ -20,14 +20,10 @@ from numba.core.callconv import excinfo_t
 from numba.extending import intrinsic
 
 
-ADDRESSED = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
-"""njit options of a function called only at its address: no wrapper for calls from Python
-(which would unbox every array of its tuple arguments: as much code as a small function)"""
-
-
 def address_of(dispatcher, signature: tuple) -> int:
-    """The address of `dispatcher` (an njit function returning nothing) compiled, or loaded from
-    numba's cache, for exactly the argument types `signature`."""
+    """The address of `dispatcher` (an njit function returning nothing, best compiled without
+    the wrapper for calls from Python: layout.INNER) compiled, or loaded from numba's cache,
+    for exactly the argument types `signature`."""
     dispatcher.compile(signature)
     compiled = dispatcher.overloads[signature]
     return compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import (JIT, NUM_CONTACT, S_FASTEST, S_HEALTH, S_STEP,
+from msenv.physics.kernels.layout import (INNER, JIT, NUM_CONTACT, S_FASTEST, S_HEALTH, S_STEP,
                                           S_STRETCH, W_VBACK, W_XBACK, row)
 
 
@@ -23,7 +23,7 @@ def failing(step, health, stretch, fastest, max_stretch, max_speed):
     return 1 if (step > 0.0) & (not fine) else 0
 
 
-@njit(**JIT)
+@njit(**INNER)
 def health_sums(state, topology, nb, b0, b1, scratch):
     """The S_HEALTH and S_FASTEST rows of bodies b0..b1 from their state (the fused explicit
     substep accumulates them itself, in this order: particle by particle, x + v per
@@ -78,7 +78,7 @@ def freeze_failing(state, nb, b0, b1, work, scratch, unstable, max_stretch, max_
     return count
 
 
-@njit(**JIT)
+@njit(**INNER)
 def restore_frozen(state, nb, b0, b1, work, scratch, contact):
     """Put every frozen body of b0..b1 back to its state at the start of the call and clear
     its contact record. A frozen body took no step, but a state whose forces are not finite

@@ -32,6 +32,7 @@ from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAM
                                           S_RR, S_RR_NEW, S_STEP, S_STRETCH, STIFFNESS_DAMPING,
                                           W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
                                           W_VACC, W_VBACK, W_X0, W_XACC, W_XBACK, row)
+from msenv.physics.kernels.layout import INNER, INNER_DISTINCT
 from msenv.physics.kernels.stages.base import add_base, base_force
 from msenv.physics.kernels.stages.bending import bending_operator, bending_stage
 from msenv.physics.kernels.stages.contact import contact_stage
@@ -43,7 +44,7 @@ from msenv.physics.kernels.stages.muscles import add_muscles
 from msenv.physics.kernels.stages.springs import add_springs, spring_jacobians, spring_operator
 
 
-@njit(**JIT)
+@njit(**INNER)
 def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     """work[W_FORCE] = the total force on bodies b0..b1 at `state`, stage by stage (the one
     list of stages); `record` (1.0 or 0.0) times the floor force goes into the contact record."""
@@ -58,7 +59,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_euler):
     """One semi-implicit (or explicit) Euler substep of bodies b0..b1, in two passes.
 
@@ -147,7 +148,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
             f[rz + b] = base_force(ext[rz + b], qz, drag, 0.0)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _rk4_substep(state, bodies, topology, prm, b0, b1, buffers):
     """One classical Runge-Kutta substep of bodies b0..b1 (four evaluations of `forces`),
     then its health sums."""
@@ -191,7 +192,7 @@ def _rk4_substep(state, bodies, topology, prm, b0, b1, buffers):
     health_sums(state, topology, nb, b0, b1, scratch)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _system_operator(p, out, x, bodies, topology, prm, h, nb, b0, b1, buffers):
     """out = S A p, A = M + h (drag + D + floor damping and friction) + h^2 (K + floor
     stiffness), K and D including the rods' bending (linearized at x), S zeroing the rows of
@@ -227,7 +228,7 @@ def _system_operator(p, out, x, bodies, topology, prm, h, nb, b0, b1, buffers):
     _filter(out, topology, nb, b0, b1)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _filter(a, topology, nb, b0, b1):
     """Zero the rows of pinned particles in a flat (N, 3, P) array."""
     free, particles = topology[4], topology[5]
@@ -240,7 +241,7 @@ def _filter(a, topology, nb, b0, b1):
                     a[base + b] = 0.0
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _dot(a, c, out, nb, b0, b1):
     """out[b] = sum over particles and components of a * c, for bodies b0..b1."""
     rows = a.shape[0] // nb
@@ -261,7 +262,7 @@ d . A d underflow to denormals and zeros, and alpha = rr / pap to 0 / 0 (a rope 
 on the floor was frozen as unstable after 1.1 s)"""
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
     """Linearized backward Euler (Baraff & Witkin 1998), solved by matrix-free CG per body.
 
@@ -357,7 +358,7 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
     health_sums(state, topology, nb, b0, b1, scratch)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _begin_call(state, bodies, topology, prm, buffers, b0, b1):
     """Before the substeps: each body's step (0 when frozen), the contact record cleared, the
     state backed up, and the base force in work[W_FORCE] (where the explicit substep expects
@@ -415,7 +416,7 @@ def _end_substep(state, bodies, topology, prm, buffers, b0, b1):
     _clear_substep(scratch, contact, nb, b0, b1)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _end_call(state, prm, buffers, substeps, b0, b1):
     """After the substeps: frozen bodies put back, the others' time advanced."""
     work, spr, scratch, contact, unstable, time = buffers[:6]

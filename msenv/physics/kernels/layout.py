@@ -97,6 +97,12 @@ class DistinctArrays(CompilerBase):
 
 
 DISTINCT = dict(JIT, pipeline_class=DistinctArrays)
+
+# Kernels called only from other kernels (or at their address): without the wrappers that
+# let Python call them, which unbox every array of their tuple arguments (state, topology,
+# buffers: as much code as a small stage) and were compiled for each one at every cold start.
+INNER = dict(JIT, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+INNER_DISTINCT = dict(DISTINCT, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 COUNTED_DISTINCT = dict(COUNTED, pipeline_class=DistinctArrays)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import DISTINCT, DRAG, GRAVITY, JIT, row
+from msenv.physics.kernels.layout import DRAG, GRAVITY, INNER_DISTINCT, JIT, row
 
 
 @njit(inline="always", **JIT)
@@ -13,7 +13,7 @@ def base_force(external, velocity, drag, weight):
     return external - drag * velocity - weight
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_base(state, bodies, prm, nb, b0, b1, particles, f):
     """f = the base force of every particle of bodies b0..b1 (f is overwritten)."""
     x, v, ext = state

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.layout import INNER_DISTINCT, JIT, STIFFNESS_DAMPING, row
 from msenv.physics.kernels.stages.optional import only_with_elements
 
 
@@ -116,7 +116,7 @@ def _add_hinge(f, ri, rj, rk, n1, n2, b, g):
     f[rk + n2 + b] += g[8]
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_bending(state, hinges, stiffness, prm, nb, b0, b1, f):
     """f += every rod hinge's bending force (with its Rayleigh damping) on bodies b0..b1.
     hinges: (H, 3) particles (i, j, k); stiffness: (H,) K in N m."""
@@ -135,7 +135,7 @@ def add_bending(state, hinges, stiffness, prm, nb, b0, b1, f):
             _add_hinge(f, ri, rj, rk, n1, n2, b, bending_law(a, e, va, ve, k, beta))
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
     """out += sign (h^2 + h beta) 2 K D^T J^T J D p for every rod hinge: the Gauss-Newton
     bending stiffness (and its Rayleigh damping) of the implicit solve, J taken at x."""

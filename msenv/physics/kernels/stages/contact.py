@@ -42,10 +42,11 @@ import numpy as np
 from numba import int64, njit, typeof, types, uint64
 from numba.extending import overload
 
-from msenv.physics.kernels.addresses import ADDRESSED, address_of, call_at
+from msenv.physics.kernels.addresses import address_of, call_at
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
-                                          CONTACT_MU, DISTINCT, FRICTION_V, JIT, row)
+                                          CONTACT_MU, FRICTION_V, INNER, INNER_DISTINCT, JIT,
+                                          row)
 
 
 TOLERANCE = 0.01
@@ -136,7 +137,7 @@ def scene_trees(rest, triangles, triangle_start, edges, edge_start, members, mem
     return orders, np.concatenate(parts), np.array(starts, dtype=np.int64)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
     """Box `box` = (min, max) over particles members[first:last]."""
     r = row(box, nb, b0)
@@ -153,7 +154,7 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
                 high[r + b] = max(high[r + b], x[s + b])
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
     """In how many envs the point (rows px, py, pz of x) lies inside box `box` +- pad."""
     count = 0
@@ -168,7 +169,7 @@ def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
     return count
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
     touching = 0
@@ -183,7 +184,7 @@ def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     return touching == 0
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _widen(boxes, box, nb, b0, m, reach):
     """Box `box` (a component's particles') widened by `reach` (margin, with _prism_box's
     slack) and twice TOLERANCE times its largest extent (a triangle's corners reach
@@ -207,7 +208,7 @@ def _widen(boxes, box, nb, b0, m, reach):
         hz[r + b] += pad
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
     """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
     int64 argument, not a literal bool, of which numba would compile one copy for each)."""
@@ -230,7 +231,7 @@ def _box_union(boxes, box, first, last, nb, b0, m, keep):
                 hz[r + b] = max(hz[r + b], hz[s + b])
 
 
-@njit(**JIT)
+@njit(**INNER)
 def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
     """The boxes of a component's tree nodes, children before parents: a leaf's the union of
     its items' boxes (rows item_box + i), an inner node's the union of its two children's."""
@@ -270,7 +271,7 @@ def _prism_span(c0, c1, c2, normal, margin, band, slack):
             max(w0, w1, w2) + max(outside, inside) + slack)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
     """Triangle frame `frame` = its triangle_frame, and box `box` the bounding box of the
     points that face_projection can find in contact with it: the prism over the triangle
@@ -297,7 +298,7 @@ def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
         lz[r + b], hz[r + b] = _prism_span(q0[2], q1[2], q2[2], nz, margin, band, slack)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def face_projection(p, q0, q1, q2, frame, margin, band, second):
     """The particle's height over the triangle, the barycentric weights of its projection,
     and whether it is in contact (over the triangle, within margin outside to band inside)."""
@@ -372,7 +373,7 @@ def _only(touching, f):
             f[9] if touching else 0.0, f[10] if touching else 0.0, f[11] if touching else 0.0)
 
 
-@njit(**JIT)
+@njit(**INNER)
 def edge_closest(p0, p1, q0, q1, margin):
     """The closest points of edges p0-p1 and q0-q1 (3-tuples): (s, t, c, distance, close,
     a, b, e, denominator, crossing), c being the vector from the second's closest point to the
@@ -457,7 +458,7 @@ def _spill(spill, b0, b, forces):
     spill[9][i], spill[10][i], spill[11][i] = forces[9], forces[10], forces[11]
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _add_spill(f, spill, r0, r1, r2, r3, nb, b0, m):
     """f's particles at rows r0..r3 += the spilled forces, a row at a time (one row stream of
     f per loop, which vectorizes)."""
@@ -469,7 +470,7 @@ def _add_spill(f, spill, r0, r1, r2, r3, nb, b0, m):
             f[r + b] += forces[b0 + b]
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin):
     """In how many envs the edges at rows rp0-rp1 and rq0-rq1 are in contact."""
     touching = 0
@@ -480,7 +481,7 @@ def _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin):
     return touching
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, margin):
     """edge_law's forces on the ends of edges rp0-rp1 and rq0-rq1, in every env, spilled."""
     for b in range(m):
@@ -490,7 +491,7 @@ def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, m
             _point(v, rq0, nb, b), _point(v, rq1, nb, b), kc, cc, mu, eps2, margin))
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def _face_forces(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, margin, band,
                  second):
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
@@ -523,7 +524,7 @@ def _box_rows(topology):
     return base, edge_box, edge_box + topology[10].shape[0]
 
 
-@njit(**JIT, **ADDRESSED)
+@njit(**INNER)
 def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
     """The pushes between component a's particles and component c's triangles (their boxes
     and frames as add_contact left them): each leaf of a's particle tree walks c's triangle
@@ -562,7 +563,7 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
             i += 1  # into its first child, or (a leaf) past it
 
 
-@njit(**JIT, **ADDRESSED)
+@njit(**INNER)
 def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
     """The pushes between component a's edges and component c's: each leaf of a's edge tree
     walks c's down to the leaves whose boxes come within margin of its own in some env."""
@@ -600,7 +601,7 @@ _call_face_walk = call_at(face_walk)
 _call_edge_walk = call_at(edge_walk)
 
 
-@njit(**DISTINCT, **ADDRESSED)
+@njit(**INNER_DISTINCT)
 def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
     """f += the contact forces between the components of bodies b0..b1. buffer: the contact
     buffer (NUM_ARRAYS flat arrays, see above): bounding boxes of the K components, T
@@ -661,7 +662,7 @@ def contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function):
     their code into theirs (kernels/addresses.py): contact is most of a scene's code."""
 
 
-@overload(contact_stage, jit_options=DISTINCT)
+@overload(contact_stage, jit_options=INNER_DISTINCT)
 def _contact(state, topology, prm, nb, b0, b1, f, boxes, function):
     if isinstance(boxes, types.Array) and boxes.ndim == 1:
         def scene(state, topology, prm, nb, b0, b1, f, boxes, function):

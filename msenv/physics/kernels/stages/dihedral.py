@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.layout import INNER_DISTINCT, JIT, STIFFNESS_DAMPING, row
 from msenv.physics.kernels.stages.optional import only_with_elements
 
 
@@ -119,7 +119,7 @@ def _add_element(f, r, n1, n2, b, s, d1, d2, d3, d4):
         f[r[5] + o + b] += s * d4[c]
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f):
     """f += every dihedral element's force -2 K (phi + beta dphi/dt) grad phi on bodies
     b0..b1. elements: (D, 6) particles; stiffness: (D,) K in N m (J per rad^2)."""
@@ -137,7 +137,7 @@ def add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f):
             _add_element(f, r, n1, n2, b, -2.0 * k * (angle + beta * rate), d1, d2, d3, d4)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
     """out += sign (h^2 + h beta) 2 K (grad phi . p) grad phi for every element: its
     Gauss-Newton stiffness (and Rayleigh damping) in the implicit solve, grad phi at x."""

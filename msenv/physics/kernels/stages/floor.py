@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import (DISTINCT, C_FX, C_FY, C_FZ, C_NORMAL, FLOOR_C, FLOOR_K, FRICTION,
-                                          FRICTION_V, JIT, row)
+from msenv.physics.kernels.layout import (C_FX, C_FY, C_FZ, C_NORMAL, FLOOR_C, FLOOR_K, FRICTION,
+                                          FRICTION_V, INNER_DISTINCT, JIT, row)
 
 
 @njit(inline="always", **JIT)
@@ -60,7 +60,7 @@ def apply_floor(f, contact, rx, ry, rz, rows, b, normal, vx, vz, mu, eps2, recor
     contact[cn + b] += record * normal
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
     """f += the floor force on every free particle of bodies b0..b1, and `record` (1.0 or
     0.0) times it to the contact record."""
@@ -81,7 +81,7 @@ def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
                         record)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def floor_jacobian(state, topology, prm, nb, b0, b1, jacobian):
     """The floor's linearization for the implicit solve, in `jacobian` (flat (N, 3, P)):
     friction's viscous coefficient on the x and z rows (held over the substep), and on the y

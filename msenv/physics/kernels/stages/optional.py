@@ -5,7 +5,7 @@ from __future__ import annotations
 from numba import types
 from numba.extending import overload
 
-from msenv.physics.kernels.layout import JIT
+from msenv.physics.kernels.layout import INNER
 
 
 def only_with_elements(kernel, chosen_by: int, doc: str):
@@ -21,7 +21,7 @@ def only_with_elements(kernel, chosen_by: int, doc: str):
     stage.__name__ = stage.__qualname__ = f"{kernel.py_func.__name__}_where_present"
     stage.__doc__ = doc
 
-    @overload(stage, jit_options=JIT)
+    @overload(stage, jit_options=INNER)
     def _choose(*args):
         chosen = args[chosen_by]
         if isinstance(chosen, types.Array) and chosen.ndim == 1:

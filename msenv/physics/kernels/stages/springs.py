@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import DISTINCT, DAMPING, JIT, S_STRETCH, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.layout import (DAMPING, INNER, INNER_DISTINCT, JIT, S_STRETCH,
+                                          STIFFNESS_DAMPING, row)
 
 
 @njit(inline="always", **JIT)
@@ -92,7 +93,7 @@ def add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch):
                   b1)
 
 
-@njit(**DISTINCT)
+@njit(**INNER_DISTINCT)
 def spring_jacobians(state, bodies, topology, nb, b0, b1, spr):
     """Every spring's (passive and actuated) Jacobian terms for bodies b0..b1 in spr (flat
     (4, S, P): u_x, u_y, u_z and the transverse stiffness), for the implicit solve."""
@@ -120,7 +121,7 @@ def spring_jacobians(state, bodies, topology, nb, b0, b1, spr):
             spr[sx + 3 * stride + b] = transverse
 
 
-@njit(**JIT)
+@njit(**INNER)
 def spring_operator(p, out, k, springs, types, spr, kd, beta, h, nb, b0, b1, sign):
     """out += sign * (h^2 K + h D) p for every spring's stiffness K and damping D (positive
     forms, from the Jacobian terms in spr); each spring's damping is kd + beta k."""
