@@ -43,6 +43,27 @@ def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
         assert function._compiler.pipeline_class is _DistinctArrays
 
 
+def test_kernels_called_only_from_kernels_compile_no_wrappers_for_python():
+    # The wrappers unbox every array of the tuple arguments: code compiled at every cold start
+    # (a fifth of it) and never run. Python calls the chunk kernels and set_actuation only.
+    from numba.core.registry import CPUDispatcher
+
+    from msenv.physics.kernels import health
+    from msenv.physics.kernels.stages import bending, dihedral, muscles
+
+    entries = {"set_actuation", *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
+               *(f.py_func.__name__ for _, f in kernels.SCHEMES.values())}
+    inner = [f for module in (integrators, health, base, bending, contact, dihedral, floor,
+                              muscles, springs)
+             for f in vars(module).values()
+             if isinstance(f, CPUDispatcher) and f.__module__ == module.__name__
+             and f.targetoptions.get("inline", "never") == "never"
+             and f.py_func.__name__ not in entries]
+    assert len(inner) > 20
+    assert [f.py_func.__name__ for f in inner
+            if not f.targetoptions.get("no_cpython_wrapper")] == []
+
+
 def _force_storage(sim, particle, value):
     """Write `value` into a particle's y coordinate behind the setters' checks, as a kernel
     bug or a future input path might."""
