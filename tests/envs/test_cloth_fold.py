@@ -1,60 +1,19 @@
-"""ClothFold: checkers, exact batching, determinism, the reward against a fold made by hand,
-the held corners' motion and workspace, the floor holding the other half, bad input,
-stability under violent driving, rendering, and room for control (the scripted fold against
-random and still)."""
-
-import warnings
+"""ClothFold (its checkers, batching and determinism: test_task_contract): the reward against a
+fold made by hand, the held corners' motion and workspace, the floor holding the other half,
+bad input, stability under violent driving, rendering, and room for control (the scripted fold
+against random and still)."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import msenv  # noqa: F401  (registers the ids)
 from agents.heuristics import ClothFoldController, random_policy
 from agents.rollout import first_episodes
-from tests.envs.vector_checks import assert_vector_equals_singles
 
 ENV_ID = "msenv/ClothFold-v0"
 HELD_OUT = range(500, 516)
 """seeds the controller's tuning did not see (it ran on 0-7)"""
-
-
-def test_gymnasium_check_env_passes_without_warnings():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(gym.make(ENV_ID).unwrapped)
-
-
-def test_stable_baselines3_check_env_passes():
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check_env(gym.make(ENV_ID), warn=True)
-
-
-def test_vector_env_equals_single_envs_across_autoresets():
-    num_envs, seed, limit = 3, 11, 20
-    vector = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point",
-                          max_episode_steps=limit)
-    singles = [gym.make(ENV_ID, max_episode_steps=limit) for _ in range(num_envs)]
-    rng = np.random.default_rng(1)
-    actions = rng.uniform(-1, 1, (3 * limit, num_envs, 6))
-    assert assert_vector_equals_singles(vector, singles, actions, seed) >= 2 * num_envs
-
-
-def test_same_seed_and_actions_give_the_same_trajectory():
-    def rollout(seed):
-        env = gym.make(ENV_ID)
-        obs, _ = env.reset(seed=seed)
-        trajectory = [obs]
-        for action in np.random.default_rng(0).uniform(-1, 1, (30, 6)):
-            trajectory.append(env.step(action)[0])
-        return np.array(trajectory)
-
-    np.testing.assert_array_equal(rollout(7), rollout(7))
-    assert not np.allclose(rollout(7)[0], rollout(8)[0])  # the seed turns and shifts the cloth
 
 
 def grid(x: np.ndarray, cells: int) -> np.ndarray:

@@ -1,5 +1,5 @@
-"""The muscle tasks (Walker, Jumper, Carrier, Pusher): checkers, exact batching, determinism,
-reward terms, bad input, room for control, and a task of one's own from the public classes."""
+"""The muscle tasks (Walker, Jumper, Carrier, Pusher; their checkers, batching and determinism:
+test_task_contract): reward terms, bad input, room for control, and a task of one's own from the public classes."""
 
 import warnings
 
@@ -11,57 +11,11 @@ from gymnasium.utils.env_checker import check_env
 import msenv  # noqa: F401  (registers the ids)
 from agents.heuristics import jump_pulse, muscles_at_rest, periodic_gait, random_policy
 from agents.rollout import first_episodes
-from tests.envs.vector_checks import assert_vector_equals_singles
 
 IDS = ["msenv/Walker-v0", "msenv/Jumper-v0", "msenv/Carrier-v0", "msenv/Pusher-v0"]
 BOX_IDS = ["msenv/Carrier-v0", "msenv/Pusher-v0"]
 HELD_OUT = range(500, 508)
 """seeds none of the searches saw (they ran on 0-7)"""
-
-
-@pytest.mark.parametrize("env_id", IDS)
-def test_gymnasium_check_env_passes_without_warnings(env_id):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(gym.make(env_id).unwrapped)
-
-
-@pytest.mark.parametrize("env_id", IDS)
-def test_stable_baselines3_check_env_passes(env_id):
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check_env(gym.make(env_id), warn=True)
-
-
-@pytest.mark.parametrize("env_id, limit", [(env_id, None) for env_id in IDS[:2]]
-                         + [("msenv/Carrier-v0", None), ("msenv/Carrier-v0", 40),
-                            ("msenv/Pusher-v0", None)])
-def test_vector_env_equals_single_envs_across_autoresets(env_id, limit):
-    num_envs, seed = 3, 11
-    limit = gym.spec(env_id).max_episode_steps if limit is None else limit
-    vector = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
-                          max_episode_steps=limit)
-    singles = [gym.make(env_id, max_episode_steps=limit) for _ in range(num_envs)]
-    steps = limit + 30 if limit > 100 else 3 * limit  # through the time limit and a reset
-    rng = np.random.default_rng(1)
-    actions = rng.uniform(-1, 1, (steps, num_envs) + singles[0].action_space.shape)
-    assert assert_vector_equals_singles(vector, singles, actions, seed) >= num_envs
-
-
-@pytest.mark.parametrize("env_id", IDS)
-def test_same_seed_and_actions_give_the_same_trajectory(env_id):
-    def rollout(seed):
-        env = gym.make(env_id)
-        obs, _ = env.reset(seed=seed)
-        trajectory = [obs]
-        for action in np.random.default_rng(0).uniform(-1, 1, (40,) + env.action_space.shape):
-            trajectory.append(env.step(action)[0])
-        return np.array(trajectory)
-
-    np.testing.assert_array_equal(rollout(7), rollout(7))
-    assert not np.allclose(rollout(7)[0], rollout(8)[0])  # the seed moves the start
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -1,61 +1,20 @@
-"""RopeReach and the driven-particle actuator: checkers, exact batching, determinism, reward
-terms, the driven end's exact motion and workspace, bad input, stability under violent
+"""RopeReach and the driven-particle actuator (checkers, batching, determinism:
+test_task_contract): reward terms, the driven end's exact motion and workspace, bad input, stability under violent
 driving, rendering, and room for control (the scripted controller against random and still)."""
-
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import msenv  # noqa: F401  (registers the ids)
 from agents.heuristics import RopeReachController, random_policy
 from agents.rollout import first_episodes
 from msenv.actuators import DrivenActuator
 from msenv.physics import Body
-from tests.envs.vector_checks import assert_vector_equals_singles
 
 ENV_ID = "msenv/RopeReach-v0"
 HELD_OUT = range(500, 516)
 """seeds the controller's tuning did not see (it ran on 0-31)"""
-
-
-def test_gymnasium_check_env_passes_without_warnings():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(gym.make(ENV_ID).unwrapped)
-
-
-def test_stable_baselines3_check_env_passes():
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check_env(gym.make(ENV_ID), warn=True)
-
-
-def test_vector_env_equals_single_envs_across_autoresets():
-    num_envs, seed, limit = 3, 11, 40
-    vector = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point",
-                          max_episode_steps=limit)
-    singles = [gym.make(ENV_ID, max_episode_steps=limit) for _ in range(num_envs)]
-    rng = np.random.default_rng(1)
-    actions = rng.uniform(-1, 1, (3 * limit, num_envs, 3))
-    assert assert_vector_equals_singles(vector, singles, actions, seed) >= 2 * num_envs
-
-
-def test_same_seed_and_actions_give_the_same_trajectory():
-    def rollout(seed):
-        env = gym.make(ENV_ID)
-        obs, _ = env.reset(seed=seed)
-        trajectory = [obs]
-        for action in np.random.default_rng(0).uniform(-1, 1, (40, 3)):
-            trajectory.append(env.step(action)[0])
-        return np.array(trajectory)
-
-    np.testing.assert_array_equal(rollout(7), rollout(7))
-    assert not np.allclose(rollout(7)[0], rollout(8)[0])  # the seed moves the target
 
 
 def test_reward_terms_sum_to_the_reward_and_the_reward_is_minus_the_distance():
