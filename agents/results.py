@@ -63,52 +63,51 @@ def _row(name, returns, success, command, train_s=None):
                 command=command)
 
 
-def heuristic_rows(env_id: str) -> list[dict]:
-    """Random and the heuristic controllers of `env_id`, on the evaluation episodes."""
-    rows = []
-    returns, success = episode_returns(random_policy(MUSCLES.get(env_id, ACTIONS.get(env_id, 3))),
-                                      EVAL_SEEDS, env_id)
-    rows.append(_row("random", returns, success, "python -m agents.results --skip-train"))
+def heuristics(env_id: str) -> list[tuple[str, object, str]]:
+    """(row name, policy, where it comes from) of random actions and each heuristic controller
+    of `env_id`, in the results table's order."""
+    policies = [("random", random_policy(MUSCLES.get(env_id, ACTIONS.get(env_id, 3))),
+                 "python -m agents.results --skip-train")]
     if env_id in MUSCLES:
-        returns, success = episode_returns(muscles_at_rest(MUSCLES[env_id]), EVAL_SEEDS, env_id)
-        rows.append(_row("muscles at rest", returns, success, "agents.heuristics.muscles_at_rest"))
         gait = GAITS[env_id]
-        returns, success = episode_returns(periodic_gait(env_id), EVAL_SEEDS, env_id)
-        rows.append(_row(f"periodic gait, {gait['frequency']:.2f} Hz (heuristic)", returns,
-                         success, "agents.heuristics.periodic_gait"))
+        policies += [("muscles at rest", muscles_at_rest(MUSCLES[env_id]),
+                      "agents.heuristics.muscles_at_rest"),
+                     (f"periodic gait, {gait['frequency']:.2f} Hz (heuristic)",
+                      periodic_gait(env_id), "agents.heuristics.periodic_gait")]
         if env_id == "msenv/Jumper-v0":
-            returns, success = episode_returns(jump_pulse(), EVAL_SEEDS, env_id)
-            rows.append(_row("contract-then-extend pulse (heuristic)", returns, success,
+            policies.append(("contract-then-extend pulse (heuristic)", jump_pulse(),
                              "agents.heuristics.jump_pulse"))
     elif env_id == "msenv/RopeReach-v0":
         # the held end's velocity: zero actions keep it still (the rope hangs where it starts)
-        returns, success = episode_returns(muscles_at_rest(3), EVAL_SEEDS, env_id)
-        rows.append(_row("still (zero actions)", returns, success,
-                         "agents.heuristics.muscles_at_rest(3)"))
-        returns, success = episode_returns(RopeReachController(), EVAL_SEEDS, env_id)
-        rows.append(_row("scripted controller (heuristic)", returns, success,
-                         "agents.heuristics.RopeReachController"))
+        policies += [("still (zero actions)", muscles_at_rest(3),
+                      "agents.heuristics.muscles_at_rest(3)"),
+                     ("scripted controller (heuristic)", RopeReachController(),
+                      "agents.heuristics.RopeReachController")]
     elif env_id == "msenv/ClothFold-v0":
         # the held corners' velocities: zero actions leave the cloth lying flat
-        returns, success = episode_returns(muscles_at_rest(6), EVAL_SEEDS, env_id)
-        rows.append(_row("still (zero actions)", returns, success,
-                         "agents.heuristics.muscles_at_rest(6)"))
-        returns, success = episode_returns(ClothFoldController(), EVAL_SEEDS, env_id)
-        rows.append(_row("scripted fold (heuristic)", returns, success,
-                         "agents.heuristics.ClothFoldController"))
+        policies += [("still (zero actions)", muscles_at_rest(6),
+                      "agents.heuristics.muscles_at_rest(6)"),
+                     ("scripted fold (heuristic)", ClothFoldController(),
+                      "agents.heuristics.ClothFoldController")]
     elif env_id == "msenv/HoldHeight-v0":
-        returns, success = episode_returns(hold_height_pd, EVAL_SEEDS, env_id)
-        rows.append(_row("PD controller (heuristic)", returns, success,
+        policies.append(("PD controller (heuristic)", hold_height_pd,
                          "agents.heuristics.hold_height_pd"))
     else:
         action, _ = best_constant_stiffness(GRID_SEEDS, levels=5)
-        returns, success = episode_returns(lambda obs: np.tile(action, (len(obs), 1)),
-                                           EVAL_SEEDS, env_id)
-        rows.append(_row(f"best constant stiffness {np.round(action, 2).tolist()} (heuristic)",
-                         returns, success, "agents.heuristics.best_constant_stiffness"))
-        returns, success = episode_returns(LandingSchedule(), EVAL_SEEDS, env_id)
-        rows.append(_row("scripted schedule (heuristic)", returns, success,
-                         "agents.heuristics.LandingSchedule"))
+        policies += [(f"best constant stiffness {np.round(action, 2).tolist()} (heuristic)",
+                      lambda obs: np.tile(action, (len(obs), 1)),
+                      "agents.heuristics.best_constant_stiffness"),
+                     ("scripted schedule (heuristic)", LandingSchedule(),
+                      "agents.heuristics.LandingSchedule")]
+    return policies
+
+
+def heuristic_rows(env_id: str) -> list[dict]:
+    """Random and the heuristic controllers of `env_id`, on the evaluation episodes."""
+    rows = []
+    for name, policy, command in heuristics(env_id):
+        returns, success = episode_returns(policy, EVAL_SEEDS, env_id)
+        rows.append(_row(name, returns, success, command))
     return rows
 
 
