@@ -1,6 +1,7 @@
 """What every task of the suite owes Gymnasium and SB3 users: the checkers pass with warnings
-as errors, the native vector env steps exactly as single envs across autoresets, and the
-same seed and actions give the same trajectory. (HoldHeight and SoftLanding: test_envs.)"""
+as errors, the native vector env steps exactly as single envs across autoresets, the
+observation layout names every entry once, and the same seed and actions give the same
+trajectory. (HoldHeight and SoftLanding: test_envs.)"""
 
 import warnings
 
@@ -48,6 +49,15 @@ def test_vector_env_equals_single_envs_across_autoresets(env_id, limit, episodes
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (steps, num_envs) + singles[0].action_space.shape)
     assert assert_vector_equals_singles(vector, singles, actions, seed) >= episodes
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_observation_layout_names_every_entry_once(env_id):
+    env = gym.make(env_id).unwrapped
+    covered = np.zeros(env.observation_space.shape[0], dtype=int)
+    for part in env.observation_layout.values():
+        covered[part] += 1
+    assert (covered == 1).all()
 
 
 @pytest.mark.parametrize("env_id", IDS)
