@@ -21,7 +21,7 @@ ENVS = {
     ("Gymnasium AsyncVectorEnv over gymnasium.make", 2),
     *((f"{env_id}: {kind}", 1 if kind.startswith("gymnasium.make") else 16)
       for env_id in ("msenv/Walker-v0", "msenv/Jumper-v0", "msenv/Carrier-v0", "msenv/Pusher-v0",
-                     "msenv/RopeReach-v0")
+                     "msenv/RopeReach-v0", "msenv/ClothFold-v0")
       for kind in ("gymnasium.make single env", "native vector env", "Gymnasium SyncVectorEnv")),
 }
 TRAIN_KINDS = ("DummyVecEnv", "SubprocVecEnv", "msenv.sb3.make_vec_env")
