@@ -71,24 +71,3 @@ def test_sliding_cube_stops_at_the_coulomb_distance(integrator, mu, v0, dt):
             break
     distance = sim.centroid()[0, 0] - start
     assert distance == pytest.approx(v0**2 / (2 * mu * 9.81), rel=0.05)
-
-
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_floor_friction_stops_a_slow_slide_under_a_heavy_load_without_reversing_it(integrator):
-    """Two 1 kg particles on the floor (a one-segment rope along x), pressed down by 2 kN
-    each, slide sideways (z) at 1 mm/s, well inside the regularization (eps = 1 cm/s): mu N /
-    eps = 1e5 N s/m is 100 times m / dt, and the bare law turned the slide around in a
-    substep (v -> -99 v: chatter, then blow-up). Capped at m / dt, friction never reverses
-    it: the Euler steps stop it in one substep, RK4's stages leave 0.375 of it per substep,
-    the implicit solve (stable anyway: friction is in its Jacobian) half."""
-    params = PhysicsParams(drag=0.0, dt=1e-3, integrator=integrator)
-    sim = Simulator(Body.rope(1.0, 1, origin=(0.0, 0.0, 0.0)), params)
-    push = np.array([[0.0, -2000.0, 0.0]] * 2)
-    sim.step(500, forces=push)  # sunk into the floor under the load, at rest
-    assert np.abs(sim.v).max() < 1e-6
-    sim.v = np.array([[0.0, 0.0, 1e-3]] * 2)
-    for _ in range(3):
-        sim.step(1, forces=push)
-        assert not sim.unstable.any()
-        assert (sim.v[0, :, 2] >= 0.0).all()  # never turned around
-    assert np.abs(sim.v[0, :, 2]).max() <= 1e-3 * 0.5**3 * (1 + 1e-9)  # stopping

@@ -266,7 +266,7 @@ def test_three_cubes_dropped_in_turn_stack_and_come_to_rest():
 
 @pytest.mark.xfail(strict=True, reason="at the default 1 ms time step, the contact friction "
                    "between the stacked cubes chatters at about 1 cm/s (mu N / eps reaches the "
-                   "explicit step's limit; the floor's is capped at m / dt, contact's not yet)")
+                   "explicit step's limit 2 m / dt)")
 def test_three_cubes_dropped_in_turn_come_to_rest_at_the_default_time_step():
     viewer = Viewer(frame_size=(160, 120))
     try:

@@ -56,7 +56,7 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     bending_stage(state, topology[14], topology[15], prm, nb, b0, b1, f)
     dihedral_stage(state, topology[16], topology[17], prm, nb, b0, b1, f)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6], buffers[7])
-    add_floor(state, bodies, topology, prm, nb, b0, b1, f, contact, record)
+    add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
 
 @njit(**INNER_DISTINCT)
@@ -78,7 +78,6 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     g = prm[GRAVITY]
     drag = prm[DRAG]
     kf, cf, mu, eps2 = floor_parameters(prm)
-    inv_dt = 1.0 / prm[DT]
     h = row(S_STEP, nb, b0)
     health = row(S_HEALTH, nb, b0)
     fastest = row(S_FASTEST, nb, b0)
@@ -107,7 +106,7 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
         if touching > 0:
             for b in range(m):
                 apply_floor(f, contact, rx, ry, rz, rows, b, scratch[normal_row + b], v[rx + b],
-                            v[rz + b], mu, eps2, mass[rm + b] * inv_dt, 1.0)
+                            v[rz + b], mu, eps2, 1.0)
         for b in range(m):
             step = scratch[h + b]
             scale = step * inv_mass[rm + b]  # 0 for a pinned particle: it keeps its velocity
@@ -296,7 +295,7 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
     converged = scratch[S_CONVERGED * nb:(S_CONVERGED + 1) * nb]
     forces(state, bodies, topology, prm, nb, b0, b1, buffers, 1.0)
     spring_jacobians(state, bodies, topology, nb, b0, b1, spr)
-    floor_jacobian(state, bodies, topology, prm, nb, b0, b1, jacobian)
+    floor_jacobian(state, topology, prm, nb, b0, b1, jacobian)
 
     # Right-hand side h f - h^2 K v, with K the (positive) stiffness of springs and floor.
     for r in range(rows):

@@ -2,10 +2,7 @@
 friction on the tangential velocity v_t = (v_x, v_z).
 
     N = max(0, -kf y - cf v_y) while y < 0, else 0;   f_y += N;
-    f_t += -min(mu N / sqrt(|v_t|^2 + eps^2), m / dt) v_t   (viscous below eps = friction_velocity)
-
-The cap m / dt (particle mass over the substep) binds only in the viscous regime under a heavy
-load, where the regularized law would reverse the slide within a substep (friction_slip).
+    f_t += -mu N v_t / sqrt(|v_t|^2 + eps^2)            (viscous below eps = friction_velocity)
 
 A pinned particle takes no floor force (forces do not move it).
 """
@@ -15,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import (C_FX, C_FY, C_FZ, C_NORMAL, DT, FLOOR_C, FLOOR_K,
-                                          FRICTION, FRICTION_V, INNER_DISTINCT, JIT, row)
+from msenv.physics.kernels.layout import (C_FX, C_FY, C_FZ, C_NORMAL, FLOOR_C, FLOOR_K, FRICTION,
+                                          FRICTION_V, INNER_DISTINCT, JIT, row)
 
 
 @njit(inline="always", **JIT)
@@ -41,20 +38,18 @@ def floor_normal(y, vy, kf, cf):
 
 
 @njit(inline="always", **JIT)
-def friction_slip(normal, vx, vz, mu, eps2, cap):
+def friction_slip(normal, vx, vz, mu, eps2):
     """Friction's viscous coefficient: the force is -slip * v_t, slip = mu N / sqrt(|v_t|^2 +
-    eps^2), at most `cap` = m / dt: a step of the coefficient's own can at most stop the
-    particle's slide, never reverse it (below eps, under a heavy load, mu N / eps reaches the
-    explicit integrators' limit 2 m / dt, and the particle chatters)."""
-    return min(mu * normal / np.sqrt(vx * vx + vz * vz + eps2), cap)
+    eps^2)."""
+    return mu * normal / np.sqrt(vx * vx + vz * vz + eps2)
 
 
 @njit(inline="always", **JIT)
-def apply_floor(f, contact, rx, ry, rz, rows, b, normal, vx, vz, mu, eps2, cap, record):
+def apply_floor(f, contact, rx, ry, rz, rows, b, normal, vx, vz, mu, eps2, record):
     """Add the floor force of normal force `normal` and tangential velocity (vx, vz) on a
-    particle (rows rx, ry, rz of f; body b; friction_slip's cap) to f, and `record` times it to
-    the contact record (rows = contact_rows)."""
-    slip = friction_slip(normal, vx, vz, mu, eps2, cap)
+    particle (rows rx, ry, rz of f; body b) to f, and `record` times it to the contact record
+    (rows = contact_rows)."""
+    slip = friction_slip(normal, vx, vz, mu, eps2)
     f[rx + b] -= slip * vx
     f[ry + b] += normal
     f[rz + b] -= slip * vz
@@ -66,12 +61,10 @@ def apply_floor(f, contact, rx, ry, rz, rows, b, normal, vx, vz, mu, eps2, cap, 
 
 
 @njit(**INNER_DISTINCT)
-def add_floor(state, bodies, topology, prm, nb, b0, b1, f, contact, record):
+def add_floor(state, topology, prm, nb, b0, b1, f, contact, record):
     """f += the floor force on every free particle of bodies b0..b1, and `record` (1.0 or
     0.0) times it to the contact record."""
     x, v, ext = state
-    mass = bodies[0]
-    inv_dt = 1.0 / prm[DT]
     free, particles = topology[4], topology[5]
     m = uint64(b1 - b0)
     kf, cf, mu, eps2 = floor_parameters(prm)
@@ -82,22 +75,19 @@ def add_floor(state, bodies, topology, prm, nb, b0, b1, f, contact, record):
         rx = row(3 * i, nb, b0)
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
-        rm = row(i, nb, b0)
         for b in range(m):
             normal = floor_normal(x[ry + b], v[ry + b], kf, cf)
             apply_floor(f, contact, rx, ry, rz, rows, b, normal, v[rx + b], v[rz + b], mu, eps2,
-                        mass[rm + b] * inv_dt, record)
+                        record)
 
 
 @njit(**INNER_DISTINCT)
-def floor_jacobian(state, bodies, topology, prm, nb, b0, b1, jacobian):
+def floor_jacobian(state, topology, prm, nb, b0, b1, jacobian):
     """The floor's linearization for the implicit solve, in `jacobian` (flat (N, 3, P)):
     friction's viscous coefficient on the x and z rows (held over the substep), and on the y
     row 1.0 where the floor pushes (its stiffness kf and damping cf then act on y); zero for
     pinned particles."""
     x, v, ext = state
-    mass = bodies[0]
-    inv_dt = 1.0 / prm[DT]
     free, particles = topology[4], topology[5]
     m = uint64(b1 - b0)
     kf, cf, mu, eps2 = floor_parameters(prm)
@@ -105,11 +95,10 @@ def floor_jacobian(state, bodies, topology, prm, nb, b0, b1, jacobian):
         rx = row(3 * i, nb, b0)
         ry = rx + uint64(nb)
         rz = ry + uint64(nb)
-        rm = row(i, nb, b0)
         free_i = free[i]
         for b in range(m):
             normal = free_i * floor_normal(x[ry + b], v[ry + b], kf, cf)
-            slip = friction_slip(normal, v[rx + b], v[rz + b], mu, eps2, mass[rm + b] * inv_dt)
+            slip = friction_slip(normal, v[rx + b], v[rz + b], mu, eps2)
             jacobian[rx + b] = slip
             jacobian[ry + b] = 1.0 if normal > 0.0 else 0.0
             jacobian[rz + b] = slip
