@@ -22,3 +22,18 @@ def perturbed_cube(params, amplitude=1e-3, num_envs=1, seed=0, height=10.0, spee
 def free_params(**changes):
     """PhysicsParams with only springs (no gravity, drag, floor), changed by `changes`."""
     return PhysicsParams(**{**FREE_SPACE, **changes})
+
+
+def assert_force_is_minus_the_energy_gradient(sim, x, force, energy):
+    """`force` ((N, 3), the simulator's at positions x) equals minus the central-difference
+    gradient of `energy()` ((B,) J, read after sim.reset to each shifted x; step 1e-6 m),
+    and sums to zero (momentum kept)."""
+    gradient = np.zeros_like(x)
+    for index in np.ndindex(x.shape):
+        for sign in (1.0, -1.0):
+            shifted = x.copy()
+            shifted[index] += sign * 1e-6
+            sim.reset(positions=shifted)
+            gradient[index] += sign * energy()[0] / 2e-6
+    np.testing.assert_allclose(force, -gradient, rtol=1e-5, atol=1e-6 * np.abs(force).max())
+    assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()

@@ -45,7 +45,7 @@ def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
 
 def test_kernels_called_only_from_kernels_compile_no_wrappers_for_python():
     # The wrappers unbox every array of the tuple arguments: code compiled at every cold start
-    # (a fifth of it) and never run. Python calls the chunk kernels and set_actuation only.
+    # and never run. Python calls the chunk kernels and set_actuation only.
     from numba.core.registry import CPUDispatcher
 
     from msenv.physics.kernels import health

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from tests.physics.conftest import assert_force_is_minus_the_energy_gradient
 
 LENGTH, RADIUS, EI, MU = 1.0, 0.02, 73.0, 1.0
 """a 1 m rod of 2 cm radius, bending stiffness 73 N m^2 and 1 kg/m: its slowest mode (30 rad/s)
@@ -93,16 +94,7 @@ def test_the_bending_force_is_minus_the_gradient_of_the_bending_energy():
     sim = Simulator(rod, params)
     sim.x = x
     sim.step(1)
-    force = sim.v[0] / params.dt
-    gradient = np.zeros_like(x)
-    for index in np.ndindex(x.shape):
-        for sign in (1.0, -1.0):
-            shifted = x.copy()
-            shifted[index] += sign * 1e-6
-            sim.reset(positions=shifted)
-            gradient[index] += sign * sim.bending_energy()[0] / 2e-6
-    np.testing.assert_allclose(force, -gradient, rtol=1e-5, atol=1e-6 * np.abs(force).max())
-    assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()  # momentum kept
+    assert_force_is_minus_the_energy_gradient(sim, x, sim.v[0] / params.dt, sim.bending_energy)
 
 
 def test_bending_energy_is_k_times_the_curvature_binormal_squared():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from tests.physics.conftest import assert_force_is_minus_the_energy_gradient
 
 GJ = 0.5
 """N m^2: a twisting stiffness of the order of a 1 cm rubber rod's bending"""
@@ -140,15 +141,7 @@ def test_the_twist_force_is_minus_the_gradient_of_the_dihedral_energy():
     assert sim.dihedral_energy()[0] > 0.0
     sim.step(1)
     force = sim.v[0] / (params.dt / rod.particle_masses[:, None])
-    gradient = np.zeros_like(x)
-    for index in np.ndindex(x.shape):
-        for sign in (1.0, -1.0):
-            shifted = x.copy()
-            shifted[index] += sign * 1e-6
-            sim.reset(positions=shifted)
-            gradient[index] += sign * sim.dihedral_energy()[0] / 2e-6
-    np.testing.assert_allclose(force, -gradient, rtol=1e-5, atol=1e-6 * np.abs(force).max())
-    assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()  # momentum kept
+    assert_force_is_minus_the_energy_gradient(sim, x, force, sim.dihedral_energy)
 
 
 def test_a_level_rod_with_twist_sags_as_beam_theory_says_and_does_not_twist():
