@@ -373,7 +373,7 @@ class MassSpringVectorEnv(VectorEnv):
 
         if any_resetting:
             self._reset_envs(np.flatnonzero(resetting))
-        self._autoreset = done
+        self._autoreset = done.copy()  # reset in place later: not the returned mask's array
         infos = {f"reward_{name}": value for name, value in terms.items()}
         infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
         # Gymnasium's masks, as SyncVectorEnv gives them: every entry holds where the env

@@ -1,5 +1,6 @@
 """Every registered env passes the checkers, is deterministic, and its vector env is exact."""
 
+import copy
 import subprocess
 import sys
 import warnings
@@ -98,6 +99,22 @@ def test_vector_infos_carry_reward_terms_and_success_masks():
     total = sum(value for key, value in infos.items() if key.startswith("reward_"))
     np.testing.assert_allclose(total, rewards, atol=1e-12)
     assert infos["_is_success"].shape == (4,) and not infos["_is_success"].any()
+
+
+def test_a_steps_returned_arrays_are_not_changed_by_the_next_step():
+    vector = gym.make_vec("msenv/HoldHeight-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                          max_episode_steps=2)
+    vector.reset(seed=0)
+    actions = np.zeros(vector.action_space.shape, dtype=np.float32)
+    vector.step(actions)
+    ended = vector.step(actions)  # the time limit: both envs end here
+    kept = copy.deepcopy(ended)
+    vector.step(actions)  # their autoreset
+    for got, expected in zip(ended, kept):
+        for key in (expected if isinstance(expected, dict) else [None]):
+            np.testing.assert_array_equal(got if key is None else got[key],
+                                          expected if key is None else expected[key], err_msg=key)
+    assert ended[4]["_is_success"].all()
 
 
 def test_make_without_importing_msenv_first():
