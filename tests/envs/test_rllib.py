@@ -18,11 +18,18 @@ BATCH = 2000
 
 
 @pytest.fixture(scope="module")
-def ppo():
-    """RLlib PPO on local Ray (2 CPUs): 2 remote env runners of 8 native envs each."""
+def local_ray():
+    """A local Ray instance (2 CPUs) for this module's tests."""
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def ppo(local_ray):
+    """RLlib PPO on local Ray: 2 remote env runners of 8 native envs each."""
     from ray.rllib.algorithms.ppo import PPOConfig
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     config = msenv.rllib.configure(PPOConfig(), ENV_ID, num_env_runners=RUNNERS,
                                    num_envs_per_env_runner=ENVS)
     config = config.training(train_batch_size_per_learner=BATCH, minibatch_size=500,
@@ -30,17 +37,97 @@ def ppo():
     algo = config.build_algo()
     yield algo
     algo.stop()
-    ray.shutdown()
 
 
 def _runner_envs(runner):
     env = runner.env.unwrapped
-    return runner.worker_index, type(env).__name__, env.num_envs
+    return runner.worker_index, type(runner).__name__, type(env).__name__, env.num_envs
 
 
 def test_every_env_runner_holds_one_native_vector_env(ppo):
     found = ppo.env_runner_group.foreach_env_runner(_runner_envs, local_env_runner=False)
-    assert sorted(found) == [(1, "MassSpringVectorEnv", ENVS), (2, "MassSpringVectorEnv", ENVS)]
+    assert sorted(found) == [(1, "VectorEnvRunner", "MassSpringVectorEnv", ENVS),
+                             (2, "VectorEnvRunner", "MassSpringVectorEnv", ENVS)]
+
+
+def _local_runner(runner_cls=None):
+    """The driver's env runner of PPO on ENVS native envs, seed 0: msenv's VectorEnvRunner,
+    or with runner_cls RLlib's own on the same native vector env."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    config = msenv.rllib.configure(PPOConfig(), ENV_ID, num_env_runners=0,
+                                   num_envs_per_env_runner=ENVS).debugging(seed=0)
+    if runner_cls is not None:
+        config = config.env_runners(env_runner_cls=runner_cls)
+    algo = config.build_algo()
+    return algo, algo.env_runner
+
+
+def _samples(runner, calls: int, steps_per_env: int):
+    """The episodes of `calls` sample calls, with torch's generator seeded as for the other
+    runner, and the runner's metrics after them."""
+    import torch
+
+    torch.manual_seed(0)
+    episodes = [runner.sample(num_timesteps=ENVS * steps_per_env, explore=True)
+                for _ in range(calls)]
+    return episodes, runner.get_metrics()
+
+
+def _key(episode):
+    return episode.t_started, episode.get_observations(0).tobytes()
+
+
+def test_vector_env_runner_samples_the_episodes_rllibs_own_runner_samples(local_ray):
+    from ray.rllib.core.columns import Columns
+    from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
+
+    # 3 calls of 100 steps per env cross every env's 250-step episode end (and autoreset).
+    got, expected = [], []
+    for runner_cls, out in ((None, got), (SingleAgentEnvRunner, expected)):
+        algo, runner = _local_runner(runner_cls)
+        try:
+            assert type(runner).__name__ == ("VectorEnvRunner" if runner_cls is None
+                                             else "SingleAgentEnvRunner")
+            out.extend(_samples(runner, 3, 100))
+        finally:
+            algo.stop()
+    (got_calls, got_metrics), (expected_calls, expected_metrics) = got, expected
+    for got_episodes, expected_episodes in zip(got_calls, expected_calls):
+        assert len(got_episodes) == len(expected_episodes)
+        assert sum(map(len, got_episodes)) == sum(map(len, expected_episodes)) >= ENVS * 100
+        pairs = zip(sorted(got_episodes, key=_key), sorted(expected_episodes, key=_key))
+        for mine, theirs in pairs:
+            assert (len(mine), mine.t_started, mine.is_terminated, mine.is_truncated) == (
+                len(theirs), theirs.t_started, theirs.is_terminated, theirs.is_truncated)
+            assert mine.is_numpy and theirs.is_numpy
+            for name in ("observations", "actions", "rewards"):
+                np.testing.assert_array_equal(getattr(mine, f"get_{name}")(),
+                                              getattr(theirs, f"get_{name}")())
+            for name in (Columns.ACTION_LOGP, Columns.ACTION_DIST_INPUTS):
+                np.testing.assert_array_equal(mine.get_extra_model_outputs(name),
+                                              theirs.get_extra_model_outputs(name))
+            if mine.is_done:
+                assert mine.get_infos(-1)["is_success"] == theirs.get_infos(-1)["is_success"]
+    done = [episode for episodes in got_calls for episode in episodes if episode.is_done]
+    assert len(done) == ENVS  # one 250-step episode per env
+    for name in ("episode_return_mean", "episode_len_mean", "num_episodes", "is_success",
+                 "num_env_steps_sampled"):
+        assert got_metrics[name].peek() == pytest.approx(expected_metrics[name].peek()), name
+    assert got_metrics["episode_len_mean"].peek() == 250
+
+
+def test_vector_env_runner_samples_whole_episodes_through_rllibs_runner(local_ray):
+    algo, runner = _local_runner()
+    try:
+        runner.sample(num_timesteps=ENVS * 10, explore=True)
+        episodes = runner.sample(num_episodes=2, explore=False)  # RLlib's path, from a reset
+        assert len(episodes) >= 2 and all(e.is_done and len(e) == 250 and e.t_started == 0
+                                          for e in episodes)
+        chunks = runner.sample(num_timesteps=ENVS * 10, explore=True)  # arrays, from a reset
+        assert len(chunks) == ENVS and all(len(c) == 10 and c.t_started == 0 for c in chunks)
+    finally:
+        algo.stop()
 
 
 def test_ppo_trains_two_iterations_and_reports_episodes_returns_and_success(ppo):
