@@ -36,11 +36,19 @@ _REST_GAP = 1.0
 """gap in cube edges between the rest shapes laid side by side in the scene's Body"""
 
 
+SCENE_PARAMS = PhysicsParams(friction_velocity=0.05)
+"""the scene's physics when none is given: PhysicsParams' defaults but friction regularized
+below 5 cm/s (not 1 cm/s). Below friction_velocity eps, friction is a damper of coefficient
+mu N / eps, which an explicit step of dt keeps stable only while mu N dt / (m eps) < 2: at the
+default 1 ms and 1 kg, only up to N = 40 N with eps = 1 cm/s, which the corners under a stack
+of cubes exceed, and chatter (tests/render/test_viewer.py); with 5 cm/s, up to 200 N."""
+
+
 class Scene:
     """Bodies dropped one by one into one colliding scene, stepped by one `Simulator`.
 
     Arguments:
-        params: `PhysicsParams` of every body; the defaults when None.
+        params: `PhysicsParams` of every body; SCENE_PARAMS when None.
         seed: seed of the generator that jitters where new bodies appear.
         cube_size: edge of a created cube in m; heights and offsets are measured in it.
 
@@ -53,7 +61,7 @@ class Scene:
 
     def __init__(self, params: PhysicsParams | None = None, seed: int = 0,
                  cube_size: float = 1.0):
-        self.params = PhysicsParams() if params is None else params
+        self.params = SCENE_PARAMS if params is None else params
         self.cube_size = float(cube_size)
         self._rng = np.random.default_rng(seed)
         self.bodies: list[Body] = []

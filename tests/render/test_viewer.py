@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 from matplotlib.backend_bases import KeyEvent, MouseEvent  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 
-from msenv.physics import SpringType  # noqa: E402
+from msenv.physics import PhysicsParams, SpringType  # noqa: E402
 from msenv.render.renderer import SPRING_TYPE_COLORS, strain_colors  # noqa: E402
 from msenv.render.scene import DROP_HEIGHT, JITTER  # noqa: E402
 from msenv.render.viewer import (BODY_DEFAULTS, CLOTH_CELLS, CONTROLS, HAIR_SEGMENTS,  # noqa: E402
@@ -253,9 +253,14 @@ def test_the_inside_check_finds_a_particle_inside_another_body():
 
 
 def test_three_cubes_dropped_in_turn_stack_and_come_to_rest():
-    # At half the default time step (the "-" key): at 1 ms the floor's regularized friction
-    # under a three-cube stack (mu N / friction_velocity past the explicit limit 2 m / dt for
-    # N > 40 N at 1 kg) makes the bottom corners chatter at about 1 cm/s; see the next test.
+    viewer = Viewer(frame_size=(160, 120))
+    try:
+        stack_three_cubes(viewer)
+    finally:
+        viewer.quit()
+
+
+def test_three_cubes_stack_and_come_to_rest_at_half_the_time_step():
     viewer = Viewer(frame_size=(160, 120))
     try:
         press(viewer, "-")
@@ -264,13 +269,13 @@ def test_three_cubes_dropped_in_turn_stack_and_come_to_rest():
         viewer.quit()
 
 
-@pytest.mark.xfail(strict=True, reason="at the default 1 ms time step, the contact friction "
-                   "between the stacked cubes chatters at about 1 cm/s (mu N / eps reaches the "
-                   "explicit step's limit 2 m / dt)")
-def test_three_cubes_dropped_in_turn_come_to_rest_at_the_default_time_step():
-    viewer = Viewer(frame_size=(160, 120))
+def test_the_library_default_friction_regularization_chatters_under_the_stack():
+    # Why the scene regularizes friction below 5 cm/s (SCENE_PARAMS): with PhysicsParams'
+    # 1 cm/s, mu N / eps passes the explicit step's limit 2 m / dt under the stack's corners.
+    viewer = Viewer(params=PhysicsParams(), frame_size=(160, 120))
     try:
-        stack_three_cubes(viewer)
+        with pytest.raises(AssertionError, match="the fastest particle moves at"):
+            stack_three_cubes(viewer)
     finally:
         viewer.quit()
 
@@ -295,7 +300,8 @@ def stack_three_cubes(viewer):
         cube = x[8 * k:8 * k + 8]
         assert cube[:, 1].min() == pytest.approx(k * size, abs=0.1 * size)
         assert cube[:, 1].max() == pytest.approx((k + 1) * size, abs=0.1 * size)
-    assert np.linalg.norm(viewer.sim.v[0], axis=1).max() < 0.01
+    fastest = np.linalg.norm(viewer.sim.v[0], axis=1).max()
+    assert fastest < 0.01, f"the fastest particle moves at {fastest:.3g} m/s"
     assert not viewer.sim.unstable[0]
 
 
