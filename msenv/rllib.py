@@ -102,12 +102,15 @@ class VectorEnvRunner(SingleAgentEnvRunner):
     segment per env, that RLlib's runner returns (numpy'ized, no lookback buffer), with the
     same metrics and `on_episode_end` callbacks, made after the fact.
 
-    It takes this path only where the base class would do nothing else per env: sampling
-    `num_timesteps` (RLlib's truncate_episodes), a stateless torch module on a Box observation,
-    the default connector pipelines, no action normalization or clipping (`configure` turns both
-    off), and no callbacks but `on_episode_end` and `on_sample_end`. Anything else (whole
-    episodes, random actions, custom connectors or callbacks) runs the base class, which then
-    starts from a reset.
+    The episodes differ from the base class's in two things that RLlib's learners do not
+    read: a chunk has no lookback buffer, and of a chunk's per-step infos only its last
+    step's are kept (the others are empty dicts). It takes this path only where that is all
+    that differs: sampling `num_timesteps` (RLlib's truncate_episodes), a stateless torch
+    module on the CPU and a Box observation, the default connector pipelines (no learner
+    connector of the user's, a lookback horizon of at most 1), no action normalization or
+    clipping (`configure` turns both off), and no callbacks but `on_sample_end` and msenv's
+    `report_success`. Anything else (whole episodes, random actions, custom connectors or
+    callbacks) runs the base class, which then starts from a reset.
     """
 
     def __init__(self, *, config, **kwargs):
@@ -132,11 +135,14 @@ class VectorEnvRunner(SingleAgentEnvRunner):
                 and config._module_to_env_connector is None
                 and config.add_default_connectors_to_env_to_module_pipeline
                 and config.add_default_connectors_to_module_to_env_pipeline
+                and config._learner_connector is None and config.episode_lookback_horizon <= 1
                 and not config.normalize_actions and not config.clip_actions
-                and self.episodes_to_numpy
+                and self.episodes_to_numpy and str(self._device).startswith("cpu")
                 and all(type(callback) is RLlibCallback for callback in self._callbacks)
                 and not any(getattr(config, f"callbacks_{name}") for name in (
-                    "on_episode_created", "on_episode_start", "on_episode_step")))
+                    "on_episode_created", "on_episode_start", "on_episode_step"))
+                and all(callback is report_success
+                        for callback in _listed(config.callbacks_on_episode_end)))
 
     def _sample(self, *, num_timesteps=None, num_episodes=None, explore, random_actions=False,
                 force_reset=False):
@@ -150,14 +156,32 @@ class VectorEnvRunner(SingleAgentEnvRunner):
                                    force_reset=force_reset)
         if force_reset or self._needs_initial_reset or self._arrays is None:
             self._reset_arrays()
+        done_episodes = []
+        while True:
+            done, chunks, steps, failed = self._collect(num_timesteps, explore)
+            done_episodes += done
+            if not failed:
+                break
+            # The env failed and was made again: as RLlib's runner does, keep the episodes
+            # that ended, drop the unfinished ones and sample num_timesteps from a reset.
+            self._reset_arrays()
+        self._done_episodes_for_metrics.extend(done_episodes)
+        if steps:
+            self._log_env_steps(metric=self._metrics_num_env_steps_sampled, num_steps=steps)
+        self._increase_sampled_metrics(steps, len(done_episodes))
+        return done_episodes + chunks
+
+    def _collect(self, num_timesteps: int, explore: bool):
+        """(done episodes, ongoing chunks, env steps, failed): num_timesteps env steps (or
+        fewer when the env's step failed: then no chunks) as arrays, cut into episodes."""
         module = self.module
         dist_class = (module.get_exploration_action_dist_cls() if explore
                       else module.get_inference_action_dist_cls())
         runners = self.config.num_env_runners or 1
-        obs, resetting, ids, started, start_times = self._arrays
+        obs, resetting = self._arrays[:2]
         observations, actions, rewards, terminateds, truncateds = [obs], [], [], [], []
         resets, outputs, infos, times = [], [], [], []
-        steps = 0
+        steps, failed = 0, False
         inference_time = step_time = 0.0  # RLlib's timers, logged once per call (their mean)
         # forward_exploration and forward_inference are the module's _forward_* between
         # eval() and train(), each a walk over every submodule: done once per sample here.
@@ -173,21 +197,22 @@ class VectorEnvRunner(SingleAgentEnvRunner):
                     out = forward(batch, t=t)
                 else:
                     out = forward(batch)
-                dist = dist_class.from_logits(out[Columns.ACTION_DIST_INPUTS])
-                if not explore:
-                    dist = dist.to_deterministic()
-                action = dist.sample()
-                out[Columns.ACTION_LOGP] = dist.logp(action)
-            action = action.numpy()
+                if Columns.ACTIONS not in out:  # as RLlib's GetActions connector
+                    dist = dist_class.from_logits(out[Columns.ACTION_DIST_INPUTS])
+                    if not explore:
+                        dist = dist.to_deterministic()
+                    out[Columns.ACTIONS] = dist.sample()
+                    if Columns.ACTION_LOGP not in out:
+                        out[Columns.ACTION_LOGP] = dist.logp(out[Columns.ACTIONS])
+            out = {key: value.numpy() for key, value in out.items()}
+            action = out.pop(Columns.ACTIONS)
             stepping = time.perf_counter()
             results = self._step_arrays(action)
             inference_time += stepping - began
             step_time += time.perf_counter() - stepping
-            if results is None:  # the env failed and was made again: start over
-                if was_training:
-                    module.train()
-                self._reset_arrays()
-                return self._sample(num_timesteps=num_timesteps, explore=explore)
+            if results is None:
+                failed = True
+                break
             obs, reward, terminated, truncated, info = results
             observations.append(obs)
             actions.append(action)
@@ -195,25 +220,22 @@ class VectorEnvRunner(SingleAgentEnvRunner):
             terminateds.append(terminated)
             truncateds.append(truncated)
             resets.append(resetting)
-            outputs.append({key: value.numpy() for key, value in out.items()})
+            outputs.append(out)
             infos.append(info)
             times.append(time.perf_counter())
             steps += self.num_envs - int(np.count_nonzero(resetting))  # a reset is no step
             resetting = terminated | truncated
         if was_training:
             module.train()
-        if not actions:  # num_timesteps=0
-            return []
+        if not actions:  # num_timesteps=0, or a failure at the first step
+            return [], [], 0, failed
         for timer, seconds in ((RLMODULE_INFERENCE_TIMER, inference_time),
                                (ENV_STEP_TIMER, step_time)):
             self.metrics.log_value(timer, seconds / len(actions), reduce="ema")
-        done_episodes, chunks = self._cut(observations, actions, rewards, terminateds,
-                                          truncateds, resets, outputs, infos, times)
-        self._arrays = (obs, resetting, ids, started, start_times)
-        self._done_episodes_for_metrics.extend(done_episodes)
-        self._log_env_steps(metric=self._metrics_num_env_steps_sampled, num_steps=steps)
-        self._increase_sampled_metrics(steps, len(done_episodes))
-        return done_episodes + chunks
+        done, chunks = self._cut(observations, actions, rewards, terminateds, truncateds,
+                                 resets, outputs, infos, times)
+        self._arrays = (obs, resetting, *self._arrays[2:])
+        return done, ([] if failed else chunks), steps, failed
 
     def _reset_arrays(self) -> None:
         self._ongoing_episodes_for_metrics.clear()  # their episodes end unseen
@@ -253,20 +275,21 @@ class VectorEnvRunner(SingleAgentEnvRunner):
         _, _, ids, started, start_times = self._arrays
         done, chunks = [], []
 
-        def episode(b, s, e, terminated=False, truncated=False, last_info=None):
+        def episode(b, s, e, terminated=False, truncated=False):
             """Env b's steps s..e - 1 (observations s..e) as an episode (chunk)."""
             extra = {key: value[b, s:e] for key, value in outs.items()}
             extra[WEIGHTS_SEQ_NO] = np.full(e - s, seq_no)
-            step_infos = [{} for _ in range(e - s + 1)]
-            if last_info is not None:
-                step_infos[-1] = last_info
+            step_infos = [{} for _ in range(e - s)]
+            step_infos.append(_env_info(infos[e - 1], b))  # the step's infos: the last only
             made = SingleAgentEpisode(
                 id_=ids[b], observations=obs[b, s:e + 1], actions=act[b, s:e],
                 rewards=rew[b, s:e], infos=step_infos, terminated=terminated,
                 truncated=truncated, extra_model_outputs=extra, t_started=started[b],
                 len_lookback_buffer=0, observation_space=self.env.single_observation_space,
                 action_space=self.env.single_action_space)
-            made._start_time, made._last_step_time = start_times[b], times[e - 1]
+            # A chunk's clock starts at its first step (or reset), as RLlib's episodes' do.
+            begun = times[s] if start_times[b] is None else start_times[b]
+            made._start_time, made._last_step_time = begun, times[e - 1]
             return made
 
         ends = term | trunc
@@ -274,11 +297,10 @@ class VectorEnvRunner(SingleAgentEnvRunner):
             start = 0
             for t in np.flatnonzero(ends[b] | reset[b]):
                 if reset[b, t]:  # the env reset at this step: an episode starts at t + 1
-                    start = t + 1
+                    start = int(t) + 1
                     ids[b], started[b], start_times[b] = uuid.uuid4().hex, 0, times[t]
                     continue
-                made = episode(b, start, t + 1, bool(term[b, t]), bool(trunc[b, t]),
-                               _env_info(infos[t], b))
+                made = episode(b, start, t + 1, bool(term[b, t]), bool(trunc[b, t]))
                 make_callback("on_episode_end", callbacks_objects=self._callbacks,
                               callbacks_functions=self.config.callbacks_on_episode_end,
                               kwargs=dict(episode=made, env_runner=self,
@@ -293,8 +315,14 @@ class VectorEnvRunner(SingleAgentEnvRunner):
                 self._ongoing_episodes_for_metrics[ids[b]].append(made)
                 chunks.append(made)
                 started[b] += length - start
-                start_times[b] = times[-1]
+                start_times[b] = None  # the next chunk's clock starts at its first step
         return done, chunks
+
+
+def _listed(callbacks) -> list:
+    """A config's callback functions as a list (RLlib takes one, a list, or None)."""
+    return [] if callbacks is None else list(callbacks) if isinstance(callbacks, (list, tuple)) \
+        else [callbacks]
 
 
 def _env_info(infos: dict, b: int) -> dict:

@@ -50,15 +50,19 @@ def test_every_env_runner_holds_one_native_vector_env(ppo):
                              (2, "VectorEnvRunner", "MassSpringVectorEnv", ENVS)]
 
 
-def _local_runner(runner_cls=None):
+def _local_runner(runner_cls=None, restart_failed_sub_environments=False, on_episode_end=None):
     """The driver's env runner of PPO on ENVS native envs, seed 0: msenv's VectorEnvRunner,
     or with runner_cls RLlib's own on the same native vector env."""
     from ray.rllib.algorithms.ppo import PPOConfig
 
     config = msenv.rllib.configure(PPOConfig(), ENV_ID, num_env_runners=0,
                                    num_envs_per_env_runner=ENVS).debugging(seed=0)
+    config = config.fault_tolerance(
+        restart_failed_sub_environments=restart_failed_sub_environments)
     if runner_cls is not None:
         config = config.env_runners(env_runner_cls=runner_cls)
+    if on_episode_end is not None:
+        config = config.callbacks(on_episode_end=on_episode_end)
     algo = config.build_algo()
     return algo, algo.env_runner
 
@@ -194,3 +198,49 @@ def test_registered_creator_gives_a_native_vector_env_or_a_single_env():
     single = creator({"body": "two_cubes"})
     assert single.spec.max_episode_steps == 250 and single.observation_space.shape == (
         batched.single_observation_space.shape)
+
+
+def _failing_once(runner, at: int):
+    """Make the runner's vector env raise at its `at`-th step from now (once: RLlib's fault
+    tolerance makes the env again)."""
+    inner = runner.env.env
+    step, count = inner.step, [0]
+
+    def failing(actions):
+        count[0] += 1
+        if count[0] == at:
+            raise RuntimeError("a failing step")
+        return step(actions)
+
+    inner.step = failing
+
+
+def test_episodes_that_ended_before_an_env_failure_are_returned_as_rllibs_runner_does(local_ray):
+    from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
+
+    found = {}
+    for runner_cls in (None, SingleAgentEnvRunner):
+        algo, runner = _local_runner(runner_cls, restart_failed_sub_environments=True)
+        try:
+            runner.sample(num_timesteps=ENVS * 200, explore=True)
+            _failing_once(runner, 100)  # the 250-step episodes end 50 steps before it
+            episodes = runner.sample(num_timesteps=ENVS * 200, explore=True)
+            found[runner_cls] = (sum(e.is_done for e in episodes),
+                                 runner.get_metrics()["num_episodes"].peek())
+        finally:
+            algo.stop()
+    assert found[None] == found[SingleAgentEnvRunner] == (ENVS, ENVS)
+
+
+def test_a_callback_of_ones_own_gets_every_steps_infos_through_rllibs_path(local_ray):
+    seen = []
+
+    def count_infos(*, episode, **kwargs):
+        seen.append(sum(bool(info) for info in episode.get_infos()))
+
+    algo, runner = _local_runner(on_episode_end=[msenv.rllib.report_success, count_infos])
+    try:
+        runner.sample(num_timesteps=ENVS * 260, explore=True)
+    finally:
+        algo.stop()
+    assert seen == [250] * ENVS  # every step's infos (msenv's reset gives none; arrays: the last)
