@@ -35,6 +35,7 @@ try:
     from ray.rllib.env.env_runner import NUM_ENV_STEP_FAILURES_LIFETIME
     from ray.rllib.env.single_agent_env_runner import SingleAgentEnvRunner
     from ray.rllib.env.single_agent_episode import SingleAgentEpisode
+    from ray.rllib.utils import force_list
     from ray.rllib.utils.metrics import ENV_STEP_TIMER, RLMODULE_INFERENCE_TIMER, WEIGHTS_SEQ_NO
     from ray.tune.registry import register_env
 except ImportError as error:  # pragma: no cover - depends on the installed extras
@@ -115,9 +116,11 @@ class VectorEnvRunner(SingleAgentEnvRunner):
 
     def __init__(self, *, config, **kwargs):
         super().__init__(config=config, **kwargs)
-        self._arrays = None
-        """between sample calls: (observations, resetting, episode ids, t_started, start
-        times) of the envs, or None before the first array sample"""
+        # Between sample calls, per env: the observation to act on, whether its next step
+        # is an autoreset, and its ongoing episode's id, t_started and start time (None: at
+        # its next chunk's first step). _obs is None until the first array sample.
+        self._obs = self._resetting = None
+        self._ids, self._started, self._start_times = [], [], []
         # A remote runner's physics threads: the CPUs Ray gives it (at least one), not every
         # core of the machine for each of the runners sharing it.
         self._threads = None
@@ -142,19 +145,19 @@ class VectorEnvRunner(SingleAgentEnvRunner):
                 and not any(getattr(config, f"callbacks_{name}") for name in (
                     "on_episode_created", "on_episode_start", "on_episode_step"))
                 and all(callback is report_success
-                        for callback in _listed(config.callbacks_on_episode_end)))
+                        for callback in force_list(config.callbacks_on_episode_end)))
 
     def _sample(self, *, num_timesteps=None, num_episodes=None, explore, random_actions=False,
                 force_reset=False):
         if self._threads is not None:
             numba.set_num_threads(self._threads)  # per calling thread: set where it samples
         if not self._array_path(num_timesteps, num_episodes, random_actions):
-            if self._arrays is not None:  # the base class's episodes are not the arrays'
-                self._arrays, force_reset = None, True
+            if self._obs is not None:  # the base class's episodes are not the arrays'
+                self._obs, force_reset = None, True
             return super()._sample(num_timesteps=num_timesteps, num_episodes=num_episodes,
                                    explore=explore, random_actions=random_actions,
                                    force_reset=force_reset)
-        if force_reset or self._needs_initial_reset or self._arrays is None:
+        if force_reset or self._needs_initial_reset or self._obs is None:
             self._reset_arrays()
         done_episodes = []
         while True:
@@ -178,7 +181,7 @@ class VectorEnvRunner(SingleAgentEnvRunner):
         dist_class = (module.get_exploration_action_dist_cls() if explore
                       else module.get_inference_action_dist_cls())
         runners = self.config.num_env_runners or 1
-        obs, resetting = self._arrays[:2]
+        obs, resetting = self._obs, self._resetting
         observations, actions, rewards, terminateds, truncateds = [obs], [], [], [], []
         resets, outputs, infos, times = [], [], [], []
         steps, failed = 0, False
@@ -234,7 +237,7 @@ class VectorEnvRunner(SingleAgentEnvRunner):
             self.metrics.log_value(timer, seconds / len(actions), reduce="ema")
         done, chunks = self._cut(observations, actions, rewards, terminateds, truncateds,
                                  resets, outputs, infos, times)
-        self._arrays = (obs, resetting, *self._arrays[2:])
+        self._obs, self._resetting = obs, resetting
         return done, ([] if failed else chunks), steps, failed
 
     def _reset_arrays(self) -> None:
@@ -242,10 +245,10 @@ class VectorEnvRunner(SingleAgentEnvRunner):
         obs, _ = self._try_env_reset(seed=self._seed if self._needs_initial_reset else None,
                                      options=None)
         self._needs_initial_reset = False
-        now = time.perf_counter()
-        self._arrays = (np.asarray(obs), np.zeros(self.num_envs, dtype=bool),
-                        [uuid.uuid4().hex for _ in range(self.num_envs)],
-                        [0] * self.num_envs, [now] * self.num_envs)
+        self._obs, self._resetting = np.asarray(obs), np.zeros(self.num_envs, dtype=bool)
+        self._ids = [uuid.uuid4().hex for _ in range(self.num_envs)]
+        self._started = [0] * self.num_envs
+        self._start_times = [time.perf_counter()] * self.num_envs
 
     def _step_arrays(self, action):
         """The vector env's step, its infos as Gymnasium's dict of arrays (under RLlib's
@@ -272,7 +275,7 @@ class VectorEnvRunner(SingleAgentEnvRunner):
         outs = {key: np.stack([out[key] for out in outputs], axis=1) for key in outputs[0]}
         seq_no = self._weights_seq_no
         length = act.shape[1]
-        _, _, ids, started, start_times = self._arrays
+        ids, started, start_times = self._ids, self._started, self._start_times
         done, chunks = [], []
 
         def episode(b, s, e, terminated=False, truncated=False):
@@ -319,16 +322,10 @@ class VectorEnvRunner(SingleAgentEnvRunner):
         return done, chunks
 
 
-def _listed(callbacks) -> list:
-    """A config's callback functions as a list (RLlib takes one, a list, or None)."""
-    return [] if callbacks is None else list(callbacks) if isinstance(callbacks, (list, tuple)) \
-        else [callbacks]
-
-
 def _env_info(infos: dict, b: int) -> dict:
     """Env b's entries of a vector step's infos (Gymnasium's dict of arrays with "_" masks)."""
     return {key: value[b] for key, value in infos.items()
-            if not key.startswith("_") and infos.get("_" + key, np.ones(b + 1, bool))[b]}
+            if not key.startswith("_") and ("_" + key not in infos or infos["_" + key][b])}
 
 
 def configure(config, env_id: str, *, num_env_runners: int = 2,
