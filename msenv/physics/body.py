@@ -139,8 +139,11 @@ class Body:
             energy is K phi^2.
         rod: the `Rod` mechanics of a rope made by `rope` (None otherwise).
         surface_triangles: (T, 3) int, default none: the triangles of a thin sheet (a
-            cloth), for rendering only: drawn from both sides; not outer faces (nothing
-            collides with them).
+            cloth), for rendering: drawn from both sides.
+        sheet_faces: (Q, 4) int, default none: the quads of a thin sheet (a cloth's cells),
+            which the particles of other components' volumes meet from either side
+            (kernels/stages/contact.py); unlike `faces`, no volume lies behind them. A
+            component has faces or sheet_faces, not both.
         strands: (E, 2) int, default none: consecutive particles along a rope's centre line
             (not its twist ghosts), for rendering only: drawn as a thick line.
 
@@ -164,6 +167,7 @@ class Body:
     rod: "Rod | None" = None
     surface_triangles: np.ndarray = field(
         default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    sheet_faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.int64))
     strands: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
@@ -193,6 +197,7 @@ class Body:
         cells = _index_array("cells", self.cells, 8, n)
         faces = _index_array("faces", self.faces, 4, n)
         surface_triangles = _index_array("surface_triangles", self.surface_triangles, 3, n)
+        sheet_faces = _index_array("sheet_faces", self.sheet_faces, 4, n)
         strands = _index_array("strands", self.strands, 2, n)
         rest_volumes = cell_volumes(positions, cells)
         if np.any(rest_volumes <= 0):
@@ -221,6 +226,12 @@ class Body:
             raise ValueError("components must number the components 0..K-1")
         if springs.size and np.any(components[springs[:, 0]] != components[springs[:, 1]]):
             raise ValueError("springs must join particles of one component")
+        for name, quads in (("faces", faces), ("sheet_faces", sheet_faces)):
+            if np.any(components[quads] != components[quads[:, :1]]):
+                raise ValueError(f"{name} must join particles of one component")
+        if np.intersect1d(components[faces[:, 0]], components[sheet_faces[:, 0]]).size:
+            raise ValueError("a component has faces (a volume) or sheet_faces (a sheet), not "
+                             "both: combine them as two components")
         hinges, hinge_stiffness = _rod_hinges(self.rod_hinges, self.rod_hinge_stiffness,
                                               positions, components)
         dihedrals, dihedral_stiffness = _dihedrals(self.dihedral_elements,
@@ -239,6 +250,7 @@ class Body:
             ("cells", cells),
             ("faces", faces),
             ("surface_triangles", surface_triangles),
+            ("sheet_faces", sheet_faces),
             ("strands", strands),
             ("rest_lengths", rest_lengths),
             ("rest_volumes", rest_volumes),
@@ -302,7 +314,8 @@ class Body:
                       rod_hinges=self.rod_hinges, rod_hinge_stiffness=self.rod_hinge_stiffness,
                       dihedral_elements=self.dihedral_elements,
                       dihedral_stiffness=self.dihedral_stiffness, rod=self.rod,
-                      surface_triangles=self.surface_triangles, strands=self.strands)
+                      surface_triangles=self.surface_triangles, sheet_faces=self.sheet_faces,
+                      strands=self.strands)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -411,9 +424,10 @@ class Body:
         """One scene of several bodies, each a component (or several, if it is a scene
         already): they keep their particles, springs, cells, masses, pins and muscles, and
         collide with each other. Bodies that overlap (a particle strictly inside a cell of
-        another) raise ValueError: place them apart first (`translated`). Rod hinges and
-        dihedral elements are kept; the scene's `rod` is None (each rope's Rod stays with its
-        own Body)."""
+        another) raise ValueError: place them apart first (`translated`); a body that starts
+        across a sheet (a cloth's `sheet_faces`) is not detected, and stays across it. Rod
+        hinges and dihedral elements are kept; the scene's `rod` is None (each rope's Rod
+        stays with its own Body)."""
         if not bodies or not all(isinstance(b, Body) for b in bodies):
             raise ValueError("combine takes one or more msenv.physics.Body")
         offsets = np.cumsum([0] + [b.num_particles for b in bodies])
@@ -442,6 +456,7 @@ class Body:
             dihedral_stiffness=np.concatenate([b.dihedral_stiffness for b in bodies]),
             surface_triangles=np.concatenate([b.surface_triangles + o
                                               for b, o in zip(bodies, offsets)]),
+            sheet_faces=np.concatenate([b.sheet_faces + o for b, o in zip(bodies, offsets)]),
             strands=np.concatenate([b.strands + o for b, o in zip(bodies, offsets)]))
 
     @classmethod
@@ -576,9 +591,10 @@ class Body:
         in N/m (force per width over strain) and a Poisson ratio k_d / (k_s + k_d) (k_s =
         k_regular, k_d = k_face). Particles carry the lumped masses of a uniform sheet: 1
         inside, 1/2 on an edge, 1/4 at a corner, so that mass is the areal density times the
-        cell area. No cells and no faces (the cloth is not a volume: other bodies do not
-        collide with it, it collides with theirs); its `surface_triangles`, two per cell,
-        are what the renderer draws.
+        cell area. No cells and no outer faces (the cloth is not a volume): its cells are
+        `sheet_faces`, which the particles of other bodies' volumes in a scene meet from
+        either side, as its particles meet their faces (ropes and other cloths pass through
+        it); its `surface_triangles`, two per cell, are what the renderer draws.
 
         A `bending_stiffness` D (N m, a plate's E t^3 / 12 (1 - nu^2)) adds fold elements
         (`dihedral_elements`, kernels/stages/dihedral.py) across every interior grid line:
@@ -639,9 +655,13 @@ class Body:
         triangles = np.concatenate([
             np.column_stack([p[:-1, :-1].ravel(), p[1:, 1:].ravel(), p[1:, :-1].ravel()]),
             np.column_stack([p[:-1, :-1].ravel(), p[:-1, 1:].ravel(), p[1:, 1:].ravel()])])
+        # The same cells as quads (i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1): contact splits
+        # each along the same diagonal.
+        quads = np.column_stack([p[:-1, :-1].ravel(), p[1:, :-1].ravel(), p[1:, 1:].ravel(),
+                                 p[:-1, 1:].ravel()])
         return cls(positions, springs, types, particle_masses=masses,
                    dihedral_elements=elements, dihedral_stiffness=stiffness,
-                   surface_triangles=triangles)
+                   surface_triangles=triangles, sheet_faces=quads)
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,10 @@ import numpy as np
 
 from msenv.physics import kernels
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
+from msenv.physics.kernels.layout import W_FORCE
+from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_functions
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
-from msenv.physics.kernels.layout import W_FORCE
-from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, contact_functions
 from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -89,18 +89,22 @@ class Simulator:
         self._free = (~body.pinned).astype(np.float64)
         self._particle_scale = body.particle_masses
         # Contact: the outer faces as outward triangles and the particles, component by
-        # component (Body.faces keep (p1 - p0) x (p2 - p1) outward: both halves of a quad do).
-        faces = body.faces
-        # Each quad's two triangles; the 4th column marks the second (see contact.py).
-        first_half = np.column_stack([faces[:, [0, 1, 2]], np.zeros(len(faces), np.int64)])
-        second_half = np.column_stack([faces[:, [0, 2, 3]], np.ones(len(faces), np.int64)])
+        # component (Body.faces keep (p1 - p0) x (p2 - p1) outward: both halves of a quad do),
+        # then the sheets' quads, two-sided. Each quad's two triangles; the 4th column marks
+        # the second half (+1) and a sheet's (+2) (see contact.py).
+        faces = np.concatenate([body.faces, body.sheet_faces])
+        kind = np.repeat([0, SHEET], [len(body.faces), len(body.sheet_faces)])
+        first_half = np.column_stack([faces[:, [0, 1, 2]], kind])
+        second_half = np.column_stack([faces[:, [0, 2, 3]], kind + 1])
         triangles = np.concatenate([first_half, second_half]).astype(np.int64)
         owner = body.components[triangles[:, 0]]
         order = np.argsort(owner, kind="stable")
         self._triangles = np.ascontiguousarray(triangles[order])
         count = body.num_components
         self._triangle_start = np.searchsorted(owner[order], np.arange(count + 1)).astype(np.int64)
-        quad_edges = np.sort(faces[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
+        # The edges of the volumes only: a sheet's short grid edges, meeting a body's edges,
+        # switched on and off at their ends and kept a cloth draped over a cube jittering.
+        quad_edges = np.sort(body.faces[:, [0, 1, 1, 2, 2, 3, 3, 0]].reshape(-1, 2), axis=1)
         edges = np.unique(quad_edges, axis=0) if len(quad_edges) else np.zeros((0, 2), np.int64)
         edge_owner = body.components[edges[:, 0]]
         edge_order = np.argsort(edge_owner, kind="stable")

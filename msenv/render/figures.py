@@ -1,5 +1,5 @@
-"""Generates the README's pictures: docs/cube_landing.gif, docs/stacking.gif, docs/viewer.png
-and docs/cloth_and_hair.png.
+"""Generates the README's pictures: docs/cube_landing.gif, docs/stacking.gif, docs/viewer.png,
+docs/cloth_and_hair.png and docs/hammock.gif.
 
 Run `python -m msenv.render.figures [--out docs]`; the pictures are made, not drawn by hand.
 """
@@ -32,12 +32,18 @@ def cube_landing(path: Path, size: int = 320) -> Path:
     params = PhysicsParams(k_regular=800.0, k_face=800.0, k_diagonal=800.0)  # soft: it squashes
     sim = Simulator(body, params)
     renderer = Renderer(body, width=size, height=size, style="shaded", distance=4.0)
-    substeps = int(round(1.0 / (GIF_FPS * params.dt)))
+    return _simulated_gif(sim, renderer, path, GIF_FPS, GIF_SECONDS)
+
+
+def _simulated_gif(sim: Simulator, renderer: Renderer, path: Path, fps: int,
+                   seconds: float) -> Path:
+    """`seconds` of `sim`'s first body as `renderer` draws it, at `fps`, to `path` (GIF)."""
+    substeps = int(round(1.0 / (fps * sim.params.dt)))
     frames = []
-    for _ in range(int(GIF_SECONDS * GIF_FPS)):
+    for _ in range(int(seconds * fps)):
         frames.append(renderer.render(sim.x[0]))
         sim.step(substeps)
-    return write_gif(frames, path, fps=GIF_FPS)
+    return write_gif(frames, path, fps=fps)
 
 
 def stacking(path: Path, size: int = 320, fps: int = 20) -> Path:
@@ -99,6 +105,18 @@ def cloth_and_hair(path: Path, width: int = 480, height: int = 320) -> Path:
     return path
 
 
+def hammock(path: Path, size: int = 320, fps: int = 20, seconds: float = 3.0) -> Path:
+    """A 0.3 m cube dropped into a 1 m cloth (10 x 10 cells) held at its four corners, as in
+    tests/physics/test_cloth.py, shaded view, to `path`: the cube rests on the cloth's cells."""
+    cloth = Body.cloth(1.0, 1.0, 10, 10, origin=(-0.5, 1.0, -0.5)).with_pinned([0, 10, 110, 120])
+    body = Body.combine(cloth, Body.cube(0.3).translated((-0.15, 1.1, -0.15)))
+    params = PhysicsParams(k_regular=2e4, k_face=2e3, damping=2.0, drag=2.0)
+    sim = Simulator(body, params)
+    renderer = Renderer(body, width=size, height=size, style="shaded", elevation=20.0,
+                        distance=2.6, look_at=(0.0, 0.0), look_height=0.8)
+    return _simulated_gif(sim, renderer, path, fps, seconds)
+
+
 def viewer_screenshot(path: Path) -> Path:
     """The viewer, headless, in the shaded view: four cubes, a cube landed on them, three
     attached cubes falling onto it, and a cloth and a hair, saved to `path`."""
@@ -130,8 +148,8 @@ def viewer_screenshot(path: Path) -> Path:
 
 
 def main(argv=None) -> None:
-    """Write cube_landing.gif, stacking.gif, viewer.png and cloth_and_hair.png into --out
-    (default docs/)."""
+    """Write cube_landing.gif, stacking.gif, viewer.png, cloth_and_hair.png and hammock.gif
+    into --out (default docs/)."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("docs"), help="folder for the pictures")
     args = parser.parse_args(argv)
@@ -139,7 +157,8 @@ def main(argv=None) -> None:
     for path in (cube_landing(args.out / "cube_landing.gif"),
                  stacking(args.out / "stacking.gif"),
                  viewer_screenshot(args.out / "viewer.png"),
-                 cloth_and_hair(args.out / "cloth_and_hair.png")):
+                 cloth_and_hair(args.out / "cloth_and_hair.png"),
+                 hammock(args.out / "hammock.gif")):
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
 
 

@@ -37,3 +37,20 @@ def assert_force_is_minus_the_energy_gradient(sim, x, force, energy):
             gradient[index] += sign * energy()[0] / 2e-6
     np.testing.assert_allclose(force, -gradient, rtol=1e-5, atol=1e-6 * np.abs(force).max())
     assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()
+
+
+def assert_batch_equals_runs_alone(body, params, start, calls, substeps):
+    """A batch of len(start) bodies started at positions `start` ((B, N, 3)) and the same
+    bodies each simulated alone, `calls` steps of `substeps`: equal bit for bit."""
+    batch = Simulator(body, params, num_envs=len(start))
+    batch.x = start
+    singles = [Simulator(body, params) for _ in range(len(start))]
+    for i, sim in enumerate(singles):
+        sim.x = start[i:i + 1]
+    for _ in range(calls):
+        batch.step(substeps)
+        for sim in singles:
+            sim.step(substeps)
+    for i, sim in enumerate(singles):
+        np.testing.assert_array_equal(batch.x[i], sim.x[0])
+        np.testing.assert_array_equal(batch.v[i], sim.v[0])

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from tests.physics.conftest import assert_batch_equals_runs_alone
 
 NO_WORLD = dict(gravity=0.0, drag=0.0, floor_stiffness=0.0, floor_damping=0.0, friction=0.0)
 """only springs and contact act"""
@@ -192,19 +193,9 @@ def test_a_batch_of_colliding_scenes_equals_separate_runs(integrator):
     params = PhysicsParams(integrator=integrator)
     b = 5
     offsets = rng.uniform(-0.3, 0.3, b)
-    batch = Simulator(stack().body, params, num_envs=b)
-    start = batch.x.copy()
+    start = np.repeat(stack().x, b, axis=0)
     start[:, 8:, 0] += offsets[:, None]
-    batch.x = start
-    singles = [Simulator(stack().body, params) for _ in range(b)]
-    for i, sim in enumerate(singles):
-        sim.x = start[i:i + 1]
-    for _ in range(100):
-        batch.step(10)
-        for sim in singles:
-            sim.step(10)
-    for i, sim in enumerate(singles):
-        np.testing.assert_array_equal(batch.x[i], sim.x[0])
+    assert_batch_equals_runs_alone(stack().body, params, start, 100, 10)
 
 
 def test_a_threaded_batch_of_colliding_scenes_equals_separate_runs():

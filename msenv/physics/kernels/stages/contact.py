@@ -28,12 +28,30 @@ against groups of triangles, and each particle against the prism of points a tri
 (its box), so that the work grows with the particles in contact, not with the product of the
 bodies' sizes.
 
+A sheet's cells (a cloth's `sheet_faces`, split the same way) have no volume behind them:
+they push the particles of other components' volumes from either side, within `margin` of
+the sheet, each over its own quad only (they tile the sheet: a point over a grid line or a
+particle has one cell, not two or six). A particle is pushed to the side its body's centre
+(its component's bounding box's) is on, not the side it is on: a coarse cloth wrapping a
+cube cannot bend at the cube's corners, and its cells, tilting up round the cube, come to
+pass over its bottom corners, which the side they were on would then push on through. That
+is right for convex bodies; a concave body with a sheet through its hollow may be pushed to
+the wrong side. A body's corner right under a sheet's particle, where the cloth is tented
+over it, changes cells as the particle moves, and with them the push's direction: a light
+cloth draped so jitters at a few cm/s at large steps (leaving the cells out near the
+sheet's particles stopped that, but let corners landing there sink through). Only volumes'
+particles meet a sheet: a rope's or another cloth's have no faces for the sheet's particles
+to meet, and with cells reaching past their edges, as a volume's faces do, two cloths
+stacked grid on grid pushed each particle by the six cells round the one beneath it, six
+times the stiffness and damping, and went partly through; they pass through each other. A
+sheet's edges do not meet other edges (see Simulator).
+
 Edges of the outer faces push each other apart too, along the line between their closest
 points, when they come within `margin` (a cube resting crosswise on another's edges has no
 particle over a face), with friction, where the closest points are inside both edges
 (parallel edges are left to the faces); friction's couple between the two closest points is
 cancelled as the faces' is. Not handled: particles deeper than `band`, and
-self-contact of one component.
+self-contact of one component (a cloth's too).
 """
 
 from __future__ import annotations
@@ -48,6 +66,10 @@ from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CO
                                           CONTACT_MU, FRICTION_V, INNER, INNER_DISTINCT, JIT,
                                           row)
 
+
+SHEET = 2
+"""added to a sheet's triangles' kind (the 4th column of the triangles; 0 or 1 for the first
+or second half of a quad): two-sided, nothing behind"""
 
 TOLERANCE = 0.01
 """how far (in barycentric weight, a fraction of the triangle's size) a face reaches past its
@@ -299,9 +321,12 @@ def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
 
 
 @njit(**INNER)
-def face_projection(p, q0, q1, q2, frame, margin, band, second):
+def face_projection(p, q0, q1, q2, frame, margin, band, kind, centre):
     """The particle's height over the triangle, the barycentric weights of its projection,
-    and whether it is in contact (over the triangle, within margin outside to band inside)."""
+    the side it is pushed to (-1: behind a sheet's triangle, else 1), and whether it is in
+    contact: over the triangle, its height on that side within margin outside to band inside
+    (a sheet's: to margin inside, over its own quad), to the side the particle's body's centre
+    (`centre`: its bounding box's) is on. (face_walk gives a sheet volumes' particles only.)"""
     nx, ny, nz, inv = frame  # triangle_frame's, computed once per substep
     e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
@@ -317,31 +342,42 @@ def face_projection(p, q0, q1, q2, frame, margin, band, second):
     # The outer edges count to the triangle, and a little past them (TOLERANCE); the quad's
     # diagonal (w1 = 0 in the first triangle, w2 = 0 in the second) to the first only, and
     # exactly, so that no point of the quad counts twice or falls between its triangles.
-    first = second == 0
+    first = (kind & 1) == 0
+    sheet = kind >= SHEET
     on_face = ((w0 >= -TOLERANCE) & (w1 >= (0.0 if first else -TOLERANCE))
                & ((w2 >= -TOLERANCE) if first else (w2 > 0.0)))
-    within = on_face & (height < margin) & (height > -band)
-    return height, w0, w1, w2, within
+    # A sheet's cells tile it: each holds its quad's (s, t) in [0, 1) x [0, 1) exactly (its
+    # first triangle s >= t: w0 > 0, w1 >= 0, w2 >= 0; its second t > s: w0 > 0, w1 >= 0,
+    # w2 > 0), so that a point over a grid line or a particle has one cell, not two or six.
+    on_cell = (w0 > 0.0) & (w1 >= 0.0) & ((w2 >= 0.0) if first else (w2 > 0.0))
+    toward = (centre[0] - p[0]) * nx + (centre[1] - p[1]) * ny + (centre[2] - p[2]) * nz
+    side = -1.0 if sheet & (toward < 0.0) else 1.0
+    reach = margin if sheet else band  # how far past the face it still pushes
+    within = ((on_cell if sheet else on_face)
+              & (side * height < margin) & (side * height > -reach))
+    return height, w0, w1, w2, side, within
 
 
 @njit(inline="always", **JIT)
-def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, band, second):
+def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, band, kind,
+                centre):
     """The contact forces between a particle at p (velocity vp) and a triangle q0, q1, q2
     (vertex velocities v0, v1, v2; `frame` its triangle_frame), all tuples of scalars: the
     particle's force F and the
     three vertices' (12 numbers, summing to zero), all zero unless the particle is inside
-    within the band."""
+    within the band (a sheet's: pushed to the side face_projection gives)."""
     e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
     nx, ny, nz, inv = frame
-    height, w0, w1, w2, within = face_projection(p, q0, q1, q2, frame, margin, band, second)
-    depth = margin - height  # the push begins `margin` outside the face
+    height, w0, w1, w2, side, within = face_projection(p, q0, q1, q2, frame, margin, band,
+                                                       kind, centre)
+    depth = margin - side * height  # the push begins `margin` outside the face
     ux = vp[0] - (w0 * v0[0] + w1 * v1[0] + w2 * v2[0])
     uy = vp[1] - (w0 * v0[1] + w1 * v1[1] + w2 * v2[1])
     uz = vp[2] - (w0 * v0[2] + w1 * v1[2] + w2 * v2[2])
     vn = ux * nx + uy * ny + uz * nz
-    push = kc * depth - cc * vn
-    normal = push if within & (push > 0.0) else 0.0
+    push = kc * depth - cc * side * vn
+    normal = push if within & (push > 0.0) else 0.0  # along side * n
     tx, ty, tz = ux - vn * nx, uy - vn * ny, uz - vn * nz
     slip = mu * normal / np.sqrt(tx * tx + ty * ty + tz * tz + eps2)
     # Friction acts on the particle at p and back on the face at its projection q, height
@@ -354,7 +390,8 @@ def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, 
     l2 = ((e1[1] * dz - e1[2] * dy) * nx + (e1[2] * dx - e1[0] * dz) * ny
           + (e1[0] * dy - e1[1] * dx) * nz) * inv
     l0 = -l1 - l2
-    fx, fy, fz = normal * nx - slip * tx, normal * ny - slip * ty, normal * nz - slip * tz
+    along = side * normal
+    fx, fy, fz = along * nx - slip * tx, along * ny - slip * ty, along * nz - slip * tz
     return _only(normal > 0.0, (fx, fy, fz, l0 * nx - w0 * fx, l0 * ny - w0 * fy,
                                 l0 * nz - w0 * fz, l1 * nx - w1 * fx, l1 * ny - w1 * fy,
                                 l1 * nz - w1 * fz, l2 * nx - w2 * fx, l2 * ny - w2 * fy,
@@ -492,21 +529,40 @@ def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, m
 
 
 @njit(**INNER_DISTINCT)
-def _face_forces(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2, margin, band,
-                 second):
+def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2,
+                 margin, band, kind, own):
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
     every env; in how many envs they touch. (One pass for both: a candidate that passes its
-    prism's box mostly touches.)"""
+    prism's box mostly touches.) own: the box row of the particle's component, whose centre
+    only a sheet's triangle reads (two loops, so that a face's does not load it)."""
     touching = 0
-    for b in range(m):
-        forces = contact_law(
-            _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
-            _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
-            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2,
-            margin, band, second)
-        _spill(spill, b0, b, forces)
-        touching += 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
+    if kind >= SHEET:
+        r = row(own, nb, b0)
+        lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+        hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+        for b in range(m):
+            centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
+                      0.5 * (lz[r + b] + hz[r + b]))
+            touching += _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu,
+                                  eps2, margin, band, kind, centre)
+    else:
+        for b in range(m):
+            touching += _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu,
+                                  eps2, margin, band, kind, (0.0, 0.0, 0.0))
     return touching
+
+
+@njit(inline="always", **JIT)
+def _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu, eps2, margin,
+              band, kind, centre):
+    """_face_forces for env b: its forces spilled; 1 if they touch, else 0."""
+    forces = contact_law(
+        _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
+        _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
+        _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2,
+        margin, band, kind, centre)
+    _spill(spill, b0, b, forces)
+    return 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
 
 
 @njit(inline="always", **JIT)
@@ -535,6 +591,14 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
     base, _, node_box = _box_rows(topology)
     m = uint64(b1 - b0)
     boxes, frames, spill = buffer[:FRAMES], buffer[FRAMES:SPILL], buffer[SPILL:]
+    triangle_start = topology[7]
+    # A component has outer faces or sheet faces, not both (Body checks): a sheet meets only
+    # volumes' particles.
+    volume = (triangle_start[a + 1] > triangle_start[a]
+              and triangles[triangle_start[a], 3] < SHEET)
+    if not volume and triangle_start[c + 1] > triangle_start[c] and (
+            triangles[triangle_start[c], 3] >= SHEET):
+        return
     for leaf in range(node_start[2, a], node_start[2, a + 1]):
         if nodes[leaf, 2] != leaf + 1:  # only the leaves' boxes are set
             continue
@@ -552,13 +616,14 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                     for t in range(nodes[i, 0], nodes[i, 1]):
                         if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
                             continue
-                        second = triangles[t, 3]
+                        kind = triangles[t, 3]
                         r0 = row(3 * triangles[t, 0], nb, b0)
                         r1 = row(3 * triangles[t, 1], nb, b0)
                         r2 = row(3 * triangles[t, 2], nb, b0)
                         fr = row(t, nb, b0)
-                        if _face_forces(x, v, frames, spill, px, r0, r1, r2, fr, nb, b0, m, kc,
-                                        cc, mu, eps2, margin, band, second) > 0:
+                        if _face_forces(x, v, frames, spill, boxes, px, r0, r1, r2, fr, nb, b0,
+                                        m, kc, cc, mu, eps2, margin, band, kind,
+                                        a) > 0:
                             _add_spill(f, spill, px, r0, r1, r2, nb, b0, m)
             i += 1  # into its first child, or (a leaf) past it
 
@@ -631,7 +696,8 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
         if not near:
             continue
         for t in range(triangle_start[c], triangle_start[c + 1]):
-            _prism_box(x, triangles[t], boxes, base + t, frames, t, nb, b0, m, margin, band)
+            reach = margin if triangles[t, 3] >= SHEET else band  # behind the face
+            _prism_box(x, triangles[t], boxes, base + t, frames, t, nb, b0, m, margin, reach)
         for e in range(edge_start[c], edge_start[c + 1]):
             # int64: numba would compile one more _bounds for the literals 0 and 2
             _bounds(x, edges[e], int64(0), int64(2), nb, b0, m, boxes, edge_box + e)
