@@ -3,7 +3,7 @@ env:
   id: msenv/Pusher-v0
   num_envs: 64
 algo: PPO
-total_timesteps: 1000000   # short: sized to the time this session had, not to convergence
+total_timesteps: 3000000   # its evaluations were still rising slowly at the end (README)
 seed: 0
 normalize: {observation: true, reward: true}
 eval: {episodes: 100, seed: 10000, freq: 250000, periodic_episodes: 32}

@@ -59,7 +59,7 @@ msenv/Jumper-v0:
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"
 msenv/Carrier-v0:
   n_envs: 64
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 64
@@ -73,7 +73,7 @@ msenv/Carrier-v0:
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"
 msenv/Pusher-v0:
   n_envs: 64
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 64
