@@ -104,8 +104,16 @@ def evaluate(policy, config: RllibConfig, episodes: int | None = None,
 
 
 def _iteration_row(result: dict, wall: float) -> dict:
-    """The progress.json entry of one `algo.train()` result."""
-    runners = result["env_runners"]
+    """The progress.json entry of one `algo.train()` result. An iteration that no env runner
+    returned samples from (RLlib restarts failed runners and leaves their results out) raises
+    RuntimeError: its runners' errors are in Ray's log above, and a policy whose actions went
+    non-finite (msenv's envs refuse them) fails every iteration after it."""
+    runners = result.get("env_runners")
+    if not runners or "num_env_steps_sampled_lifetime" not in runners:
+        raise RuntimeError(
+            f"RLlib's iteration {result.get('training_iteration', '?')} has no env runner "
+            "results: every env runner failed (their errors are in Ray's log above; an env "
+            "refuses non-finite actions, which a diverged policy gives)")
 
     def number(key):
         value = runners.get(key)

@@ -103,3 +103,17 @@ def test_results_on_tune_train_two_trials_and_give_the_serial_runs_tables(local_
     table = (tmp_path / "ray" / "results.md").read_text()
     assert "| PPO (1 seeds, 256 steps) |" in table and "| SAC (1 seeds, 256 steps) |" in table
     assert table == (tmp_path / "serial" / "results.md").read_text()
+
+
+def test_an_iteration_without_env_runner_results_raises_naming_it():
+    # What algo.train() returns when every env runner failed that iteration (RLlib restarts
+    # them and leaves their results out): a KeyError on "env_runners" before.
+    from agents.rllib import _iteration_row
+
+    with pytest.raises(RuntimeError, match="iteration 7 has no env runner results"):
+        _iteration_row({"training_iteration": 7, "timers": {}}, 1.0)
+    row = _iteration_row({"training_iteration": 1, "env_runners": {
+        "num_env_steps_sampled_lifetime": 500, "num_episodes": 2,
+        "episode_return_mean": float("nan")}}, 1.0)
+    assert row["timesteps"] == 500 and row["episodes"] == 2
+    assert row["episode_return_mean"] is None
