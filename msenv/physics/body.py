@@ -146,6 +146,11 @@ class Body:
             component has faces or sheet_faces, not both.
         strands: (E, 2) int, default none: consecutive particles along a rope's centre line
             (not its twist ghosts), for rendering only: drawn as a thick line.
+        strain_limits: (S,) float, default inf (none): each spring's largest relative
+            elongation, in (0, inf]: after every substep a spring longer than (1 + limit)
+            times its rest length is shortened to that (Provot 1995, for cloth;
+            kernels/stages/strain_limit.py). Passive springs only (a muscle's rest length
+            moves).
 
     The rest length of every spring is the distance between its particles here.
     """
@@ -169,6 +174,7 @@ class Body:
         default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
     sheet_faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.int64))
     strands: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    strain_limits: np.ndarray | None = None
     rest_lengths: np.ndarray = field(init=False)
     rest_volumes: np.ndarray = field(init=False)
 
@@ -254,6 +260,7 @@ class Body:
             ("strands", strands),
             ("rest_lengths", rest_lengths),
             ("rest_volumes", rest_volumes),
+            ("strain_limits", _strain_limits(self.strain_limits, len(springs))),
             ("rod_hinges", hinges),
             ("rod_hinge_stiffness", hinge_stiffness),
             ("dihedral_elements", dihedrals),
@@ -261,6 +268,10 @@ class Body:
         ]:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
+        if np.isfinite(self.strain_limits).any() and self.num_actuators:
+            if np.isfinite(self.strain_limits[self.muscle_weights().any(axis=1)]).any():
+                raise ValueError("strain_limits must be inf (none) for actuated springs: a "
+                                 "muscle's rest length changes with its actuation")
 
     @property
     def num_particles(self) -> int:
@@ -315,7 +326,7 @@ class Body:
                       dihedral_elements=self.dihedral_elements,
                       dihedral_stiffness=self.dihedral_stiffness, rod=self.rod,
                       surface_triangles=self.surface_triangles, sheet_faces=self.sheet_faces,
-                      strands=self.strands)
+                      strands=self.strands, strain_limits=self.strain_limits)
         return Body(**{**fields, **changes})
 
     def translated(self, offset) -> "Body":
@@ -328,6 +339,13 @@ class Body:
         pinned = self.pinned.copy()
         pinned[_particle_indices("indices", indices, self.num_particles)] = True
         return self._with(pinned=pinned)
+
+    def with_strain_limits(self, limits) -> "Body":
+        """A copy whose springs stretch by at most `limits` (relative elongation, one for
+        every spring or (S,), inf for none; see `strain_limits`)."""
+        limits = np.asarray(limits, dtype=np.float64)
+        return self._with(strain_limits=np.full(self.num_springs, limits) if limits.ndim == 0
+                          else limits)
 
     def with_particle_masses(self, particle_masses) -> "Body":
         """A copy with (N,) relative particle masses."""
@@ -457,6 +475,7 @@ class Body:
             surface_triangles=np.concatenate([b.surface_triangles + o
                                               for b, o in zip(bodies, offsets)]),
             sheet_faces=np.concatenate([b.sheet_faces + o for b, o in zip(bodies, offsets)]),
+            strain_limits=np.concatenate([b.strain_limits for b in bodies]),
             strands=np.concatenate([b.strands + o for b, o in zip(bodies, offsets)]))
 
     @classmethod
@@ -580,7 +599,8 @@ class Body:
 
     @classmethod
     def cloth(cls, width: float = 1.0, depth: float = 1.0, nx: int = 10, nz: int = 10,
-              origin=(0.0, 0.0, 0.0), *, bending_stiffness: float | None = None) -> "Body":
+              origin=(0.0, 0.0, 0.0), *, bending_stiffness: float | None = None,
+              strain_limit: float | None = None) -> "Body":
         """A cloth of `width` (along x) by `depth` (along z) m, lying flat at the height of
         `origin` (its min corner): a grid of nx x nz cells, (nx + 1) (nz + 1) particles,
         particle (i, j) at origin + (i width / nx, 0, j depth / nz) numbered i (nz + 1) + j.
@@ -605,6 +625,11 @@ class Body:
         crease along its diagonals); the two together give a plate of Poisson ratio 0,
         (D / 2) (k_xx^2 + k_zz^2 + 2 k_xz^2) per area, exactly under uniform curvature, so
         that a strip bends as a rod of E I = D times its width.
+
+        A `strain_limit` (in (0, 10], Provot's 0.1 say) limits every spring's elongation to
+        that fraction of its rest length (`strain_limits`): a soft lattice or a large time
+        step no longer stretches the cloth like rubber where the load concentrates (at held
+        corners).
         """
         width = check_range("width", width, *CELL_SIZE_RANGE, True, True)
         depth = check_range("depth", depth, *CELL_SIZE_RANGE, True, True)
@@ -618,6 +643,8 @@ class Body:
         if bending_stiffness is not None:
             bending_stiffness = check_range("bending_stiffness", bending_stiffness,
                                             *ROD_STIFFNESS_RANGE, True, True)
+        if strain_limit is not None:
+            strain_limit = check_range("strain_limit", strain_limit, 0.0, 10.0, False, True)
         i, j = np.meshgrid(np.arange(nx + 1), np.arange(nz + 1), indexing="ij")
         positions = origin + np.stack([i * hx, np.zeros_like(i, dtype=float), j * hz],
                                       axis=-1).reshape(-1, 3)
@@ -661,7 +688,9 @@ class Body:
                                  p[:-1, 1:].ravel()])
         return cls(positions, springs, types, particle_masses=masses,
                    dihedral_elements=elements, dihedral_stiffness=stiffness,
-                   surface_triangles=triangles, sheet_faces=quads)
+                   surface_triangles=triangles, sheet_faces=quads,
+                   strain_limits=None if strain_limit is None
+                   else np.full(len(springs), strain_limit))
 
 
 @dataclass(frozen=True)
@@ -926,6 +955,20 @@ def _particle_indices(name: str, indices, n: int) -> np.ndarray:
     if array.size and (array.dtype.kind not in "iu" or array.min() < 0 or array.max() >= n):
         raise ValueError(f"{name} must be particle indices in [0, {n - 1}], got {indices!r}")
     return array.astype(np.int64)
+
+
+def _strain_limits(value, num_springs: int) -> np.ndarray:
+    """Body.strain_limits checked: (S,) floats in (0, inf], inf where value is None."""
+    if value is None:
+        return np.full(num_springs, np.inf)
+    limits = np.array(value, dtype=np.float64)
+    if limits.shape != (num_springs,):
+        raise ValueError(f"strain_limits must have shape ({num_springs},), one per spring, got "
+                         f"{limits.shape}")
+    if not (limits > 0).all():  # NaN fails too
+        raise ValueError("strain_limits must be relative elongations in (0, inf] (inf: no "
+                         "limit)")
+    return limits
 
 
 def _index_array(name: str, value, width: int, num_particles: int) -> np.ndarray:

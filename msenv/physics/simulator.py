@@ -11,6 +11,7 @@ from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_f
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
 from msenv.physics.kernels.stages.muscles import set_actuation
+from msenv.physics.kernels.stages.strain_limit import STRAIN_LIMITED
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
 __all__ = ["Simulator", "MAX_BODIES", "MAX_SUBSTEPS", "STATE_LIMIT"]
@@ -186,12 +187,19 @@ class Simulator:
         self._dihedrals = np.ascontiguousarray(body.dihedral_elements, dtype=np.int64)
         dihedral_stiffness = (np.ascontiguousarray(body.dihedral_stiffness)
                               if len(self._dihedrals) else np.zeros((0, 0)))
+        # The strain-limited springs and their longest lengths (stages/strain_limit.py), or
+        # a 2-D empty array for a body without, which then never compiles the stage.
+        limits = body.strain_limits
+        chosen = np.flatnonzero(np.isfinite(limits))
+        limited = np.ascontiguousarray(self._springs[chosen])
+        max_lengths = ((1.0 + limits[chosen]) * self._rest[chosen] if chosen.size
+                       else np.zeros((0, 0)))
         topology = (np.ascontiguousarray(self._springs[self._order]),
                     np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
                     self._members, self._member_start, self._edges, self._edge_start,
                     self._nodes, self._node_start, self._hinges, hinge_stiffness,
-                    self._dihedrals, dihedral_stiffness)
+                    self._dihedrals, dihedral_stiffness, limited, max_lengths)
         # A scene's contact buffer is flat; a single body gets a 2-D empty one, by whose type
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
@@ -247,6 +255,10 @@ class Simulator:
             self.set_stiffness(**stiffness)
 
     def _set_params(self, params: PhysicsParams) -> None:
+        if params.integrator not in STRAIN_LIMITED and np.isfinite(self.body.strain_limits).any():
+            raise ValueError(f"integrator must be one of {', '.join(map(repr, STRAIN_LIMITED))} "
+                             f"for a body with strain_limits, got {params.integrator!r} "
+                             f"(kernels/stages/strain_limit.py says why)")
         self._params = params
         chunk_function, threaded = kernels.SCHEMES[params.integrator]
         advance = threaded if self._parallel else chunk_function

@@ -42,6 +42,7 @@ from msenv.physics.kernels.stages.floor import (add_floor, apply_floor, contact_
                                                 floor_operator_diagonal, floor_parameters)
 from msenv.physics.kernels.stages.muscles import add_muscles
 from msenv.physics.kernels.stages.springs import add_springs, spring_jacobians, spring_operator
+from msenv.physics.kernels.stages.strain_limit import strain_stage
 
 
 @njit(**INNER)
@@ -448,6 +449,7 @@ def chunk_semi_implicit(state, bodies, topology, prm, buffers, substeps, b0, b1)
     _begin_call(state, bodies, topology, prm, buffers, b0, b1)
     for _ in range(substeps):
         _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, False)
+        strain_stage(state, bodies, topology[18], topology[19], prm, buffers, b0, b1)
         _end_substep(state, bodies, topology, prm, buffers, b0, b1)
     _end_call(state, prm, buffers, substeps, b0, b1)
 
@@ -468,6 +470,7 @@ def chunk_implicit(state, bodies, topology, prm, buffers, substeps, b0, b1):
     _begin_call(state, bodies, topology, prm, buffers, b0, b1)
     for _ in range(substeps):
         _implicit_substep(state, bodies, topology, prm, b0, b1, buffers)
+        strain_stage(state, bodies, topology[18], topology[19], prm, buffers, b0, b1)
         _end_substep(state, bodies, topology, prm, buffers, b0, b1)
     _end_call(state, prm, buffers, substeps, b0, b1)
 

@@ -15,7 +15,7 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                the current rest length (m) of each actuated spring and its inverse
     topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
                 members, member_start, edges, edge_start, nodes, node_start, hinges,
-                hinge_stiffness, dihedrals, dihedral_stiffness)
+                hinge_stiffness, dihedrals, dihedral_stiffness, limited, max_lengths)
                springs: (S, 2), the passive ones first, then the A_s actuated ones; types: (S,);
                rest, inv_rest: (S - A_s,) the passive springs' rest lengths; free: (N,) 1.0
                for a particle that forces move, 0.0 for a pinned one; particles: 0..N-1;
@@ -30,6 +30,8 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                hinges: (H, 3) rod hinges, hinge_stiffness: (H,) N m, or a 2-D empty array
                for a body without (stages/bending.py); dihedrals: (D, 6) fold elements,
                dihedral_stiffness: (D,) N m, or a 2-D empty array (stages/dihedral.py)
+               limited: (L, 2) the strain-limited springs' particles, max_lengths: (L,) m
+               their longest lengths, or a 2-D empty array (stages/strain_limit.py)
     buffers  = (work, spr, scratch, contact, unstable, time, boxes, contact_function)
                work: (NUM_WORK, N * 3 * P); spr: flat (4, S, P) the implicit solve's spring
                Jacobian; scratch: flat (NUM_SCRATCH, P); contact: flat (NUM_CONTACT, P) the
