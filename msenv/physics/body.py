@@ -268,10 +268,10 @@ class Body:
         ]:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
-        if np.isfinite(self.strain_limits).any() and self.num_actuators:
-            if np.isfinite(self.strain_limits[self.muscle_weights().any(axis=1)]).any():
-                raise ValueError("strain_limits must be inf (none) for actuated springs: a "
-                                 "muscle's rest length changes with its actuation")
+        if self.num_actuators and np.isfinite(
+                self.strain_limits[self.muscle_weights().any(axis=1)]).any():
+            raise ValueError("strain_limits must be inf (none) for actuated springs: a "
+                             "muscle's rest length changes with its actuation")
 
     @property
     def num_particles(self) -> int:
@@ -689,8 +689,7 @@ class Body:
         return cls(positions, springs, types, particle_masses=masses,
                    dihedral_elements=elements, dihedral_stiffness=stiffness,
                    surface_triangles=triangles, sheet_faces=quads,
-                   strain_limits=None if strain_limit is None
-                   else np.full(len(springs), strain_limit))
+                   strain_limits=np.full(len(springs), strain_limit or np.inf))
 
 
 @dataclass(frozen=True)

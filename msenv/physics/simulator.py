@@ -187,10 +187,12 @@ class Simulator:
         self._dihedrals = np.ascontiguousarray(body.dihedral_elements, dtype=np.int64)
         dihedral_stiffness = (np.ascontiguousarray(body.dihedral_stiffness)
                               if len(self._dihedrals) else np.zeros((0, 0)))
-        # The strain-limited springs and their longest lengths (stages/strain_limit.py), or
-        # a 2-D empty array for a body without, which then never compiles the stage.
+        # The strain-limited springs that can move (not both ends pinned) and their longest
+        # lengths (stages/strain_limit.py), or a 2-D empty array for a body without, which
+        # then never compiles the stage.
         limits = body.strain_limits
-        chosen = np.flatnonzero(np.isfinite(limits))
+        movable = ~(body.pinned[self._springs[:, 0]] & body.pinned[self._springs[:, 1]])
+        chosen = np.flatnonzero(np.isfinite(limits) & movable)
         limited = np.ascontiguousarray(self._springs[chosen])
         max_lengths = ((1.0 + limits[chosen]) * self._rest[chosen] if chosen.size
                        else np.zeros((0, 0)))

@@ -278,12 +278,16 @@ def test_a_cube_dropped_on_a_held_cloth_comes_to_rest_on_it(integrator, place):
 
 
 @pytest.mark.parametrize("direction", [-1.0, 1.0])
-@pytest.mark.parametrize("speed", [0.5, 2.0, 5.0])
-def test_a_cube_meeting_a_free_cloth_keeps_momentum_and_stays_on_its_side(speed, direction):
+@pytest.mark.parametrize("integrator, speed", [
+    ("semi-implicit", 0.5), ("semi-implicit", 2.0), ("semi-implicit", 5.0),
+    *((integrator, 2.0) for integrator in INTEGRATORS if integrator != "semi-implicit")])
+def test_a_cube_meeting_a_free_cloth_keeps_momentum_and_stays_on_its_side(integrator, speed,
+                                                                           direction):
     """Zero gravity, no floor: a cube flies into a free cloth at `speed`, off its middle,
     sliding and spinning, and carries it along: from above (direction -1) or from below (1,
     the side the cloth's normals point to). The contact forces sum to zero and have no
-    moment (momentum kept to rounding); the cube stays on its side. Stiffness and step scaled with the speed as for two cubes
+    moment (linear momentum kept to rounding, angular too under the symplectic integrator);
+    the cube stays on its side under each integrator. Stiffness and step scaled with the speed as for two cubes
     (test_collisions.head_on): a 1 kg corner stopped within the margin."""
     scene, cloth = hammock()
     scene = scene._with(pinned=np.zeros(scene.num_particles, dtype=bool))
@@ -292,7 +296,8 @@ def test_a_cube_meeting_a_free_cloth_keeps_momentum_and_stays_on_its_side(speed,
     sim = Simulator(scene, PhysicsParams(dt=dt, k_regular=2e4, k_face=2e3,
                                          contact_stiffness=stiffness,
                                          contact_damping=2.0 * np.sqrt(stiffness),
-                                         gravity=0.0, drag=0.0, **NO_FLOOR))
+                                         gravity=0.0, drag=0.0, integrator=integrator,
+                                         **NO_FLOOR))
     # Off the middle, sliding and spinning, so that the friction couples (which a symmetric
     # landing cancels pairwise) count in the angular momentum.
     below = direction > 0  # 0.1 m under the cloth, not over it
@@ -309,7 +314,10 @@ def test_a_cube_meeting_a_free_cloth_keeps_momentum_and_stays_on_its_side(speed,
             assert height_over_cloth(sim.x[0], cloth, below) > 0.0, step
     linear, angular, _ = momenta(sim)
     assert np.abs(linear - linear0).max() <= 1e-9 * scale
-    assert np.abs(angular - angular0).max() <= 1e-9 * scale
+    # Exact under the symplectic integrator; the others to their truncation error, as for
+    # two cubes (test_collisions).
+    tolerance = 1e-9 if integrator == "semi-implicit" else 1e-4
+    assert np.abs(angular - angular0).max() <= tolerance * scale
     assert not sim.unstable[0]
     # It met the cloth and gave it most of its momentum (the cloth weighs 100 kg to its 8).
     mass = sim.particle_mass[0, :cloth.num_particles]

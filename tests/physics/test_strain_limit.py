@@ -14,13 +14,6 @@ from tests.physics.test_collisions import momenta
 DT = 2e-4
 
 
-def stretches(sim, body):
-    """(B, S) each spring's length over its rest length."""
-    x = sim.x
-    lengths = np.linalg.norm(x[:, body.springs[:, 0]] - x[:, body.springs[:, 1]], axis=-1)
-    return lengths / body.rest_lengths
-
-
 def pulled_strip(limit, integrator):
     """test_cloth's strip, clamped by its first column and pulled along x by a force that
     stretches it by 30 % in small strain (its springs' law), after 0.5 s; (sim, body, the
@@ -51,7 +44,7 @@ def test_a_strip_pulled_past_its_strain_limit_stops_at_it(integrator):
     # sweeps a substep leave the 30 springs of a line 0.6 % of rest length past it (at
     # rest: what the load pulls out in a substep, the sweeps take back).
     assert 0.1 < strain < 0.107
-    assert stretches(sim, strip).max() < 1.1 + 0.012
+    assert sim.spring_strain().max() < 0.1 + 0.012
 
 
 @pytest.mark.parametrize("integrator", STRAIN_LIMITED)
@@ -72,10 +65,10 @@ def test_a_soft_cloth_held_at_two_corners_stretches_no_more_than_its_limit(integ
         sim.step(round(2.0 / params.dt))
         assert not sim.unstable.any()
         np.testing.assert_array_equal(sim.x[0, corners], cloth.positions[corners])
-        return stretches(sim, cloth).max()
+        return sim.spring_strain().max()
 
-    assert hang(None) > 1.3
-    assert hang(0.1) < 1.1 + 0.002
+    assert hang(None) > 0.3
+    assert hang(0.1) < 0.1 + 0.002
 
 
 @pytest.mark.parametrize("integrator", STRAIN_LIMITED)
@@ -95,7 +88,7 @@ def test_strain_limiting_keeps_momentum(integrator):
     sim.step(round(0.5 / params.dt))
     linear_after, angular_after, scale = momenta(sim)
     assert not sim.unstable.any()
-    assert 1.09 < stretches(sim, cloth).max() < 1.1 * (1 + 1e-3)  # at the limit
+    assert 0.09 < sim.spring_strain().max() < 0.1 + 1.1e-3  # at the limit
     assert np.abs(linear_after - linear).max() < 1e-12 * scale
     if integrator == "semi-implicit":  # linearized backward Euler keeps it to 1e-3 alone
         assert np.abs(angular_after - angular).max() < 1e-9 * np.abs(angular).max()
@@ -126,7 +119,7 @@ def test_a_call_of_many_substeps_equals_as_many_calls_of_one():
     sims[0].step(400)
     for _ in range(400):
         sims[1].step(1)
-    assert stretches(sims[0], cloth).max() > 1.04  # the limit acted
+    assert sims[0].spring_strain().max() > 0.04  # the limit acted
     np.testing.assert_allclose(sims[0].x, sims[1].x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(sims[0].v, sims[1].v, rtol=0, atol=1e-9)
 
@@ -173,3 +166,19 @@ def test_the_integrators_without_strain_limiting_refuse_it(integrator):
         sim.update_params(integrator=integrator)
     assert sim.params.integrator == "semi-implicit"
     Simulator(Body.cloth(1.0, 1.0, 4, 4), PhysicsParams(integrator=integrator))  # no limits
+
+
+def test_a_spring_between_two_pinned_particles_held_past_its_limit_is_left_alone():
+    """A gripper may hold two neighbours farther apart than the limit: nothing can move them
+    (no mass to share the correction), and the rest of the cloth steps on."""
+    cloth = Body.cloth(1.0, 1.0, 4, 4, origin=(0.0, 1.0, 0.0), strain_limit=0.1)
+    cloth = cloth.with_pinned([0, 1])
+    sim = Simulator(cloth, PhysicsParams(dt=DT))
+    start = cloth.positions.copy()
+    start[1, 2] += 0.2  # particle 1 is 0.25 m from particle 0: now 0.45 m
+    sim.reset(positions=start)
+    sim.step(100)
+    assert not sim.unstable.any() and np.isfinite(sim.x).all()
+    np.testing.assert_array_equal(sim.x[0, :2], start[:2])
+    (spring,) = np.flatnonzero((cloth.springs == [0, 1]).all(axis=1))
+    assert sim.spring_strain()[0, spring] == pytest.approx(0.8)
