@@ -23,10 +23,13 @@ MAX_SUBSTEPS = 1_000_000
 STATE_LIMIT = POSITION_LIMIT
 """largest |coordinate| of an assigned position (m) or velocity (m/s)"""
 
-# Bodies per compiled chunk, at most: long inner loops amortize each spring loop's setup (its
-# run-time overlap checks between rows of one array), yet a chunk's rows stay in the core's L2
-# over all substeps. 256 cubes of 8 particles measured best at B = 4096 on two threads.
+# Bodies per compiled chunk: long inner loops amortize each spring loop's setup (its run-time
+# overlap checks between rows of one array), yet a small body's chunk stays in the core's L2
+# over all substeps: 256 cubes of 8 particles measured best at B = 4096 on two threads. Larger
+# bodies overflow L2 at any useful chunk, and there the loops' length wins: a chunk of at
+# least _CHUNK_MIN bodies (a cloth of 1,089 particles ran 2.7x faster in chunks of 64 than of 8).
 _CHUNK_FLOATS = 6144
+_CHUNK_MIN = 64
 # Below this many bodies one thread is faster than waking the pool.
 _PARALLEL_MIN_BODIES = 256
 
@@ -161,7 +164,7 @@ class Simulator:
         self._work = np.zeros((kernels.NUM_WORK, n * 3 * p))
         self._spr = np.zeros(4 * s * p)
         self._scratch = np.zeros(kernels.NUM_SCRATCH * p)
-        chunk = max(8, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
+        chunk = max(_CHUNK_MIN, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
         # and 8 smaller chunks beat 4 larger ones at B = 1024 (16 were no better).
