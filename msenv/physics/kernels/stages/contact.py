@@ -487,8 +487,8 @@ def _frame(frames, fr, b):
 @njit(inline="always", **JIT)
 def _spill(spill, b0, b, forces):
     """One env's 12 contact forces into the spill arrays (written out: a tuple index that
-    varies would not vectorize)."""
-    i = b0 + b
+    varies would not vectorize; unsigned, as a signed index's wraparound would gather)."""
+    i = uint64(b0) + b
     spill[0][i], spill[1][i], spill[2][i] = forces[0], forces[1], forces[2]
     spill[3][i], spill[4][i], spill[5][i] = forces[3], forces[4], forces[5]
     spill[6][i], spill[7][i], spill[8][i] = forces[6], forces[7], forces[8]
@@ -500,11 +500,12 @@ def _add_spill(f, spill, r0, r1, r2, r3, nb, b0, m):
     """f's particles at rows r0..r3 += the spilled forces, a row at a time (one row stream of
     f per loop, which vectorizes)."""
     rows = (r0, r1, r2, r3)
+    o = uint64(b0)
     for k in range(12):
         r = rows[k // 3] + uint64((k % 3) * nb)
         forces = spill[k]
         for b in range(m):
-            f[r + b] += forces[b0 + b]
+            f[r + b] += forces[o + b]
 
 
 @njit(**INNER_DISTINCT)
