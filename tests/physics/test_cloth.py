@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from msenv.physics.kernels.layout import SPILL_MIN_BODIES
 from msenv.physics.kernels.stages.contact import SHEET, face_projection
 from tests.physics.conftest import assert_batch_equals_runs_alone
 from tests.physics.test_collisions import inside_other_cells, momenta
@@ -105,12 +106,15 @@ def test_a_cloth_dropped_on_the_floor_comes_to_rest_flat():
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_a_batch_of_cloths_equals_separate_runs(integrator):
+    """Large enough a batch that its folds take the spill path (layout.spill_arrays), the
+    single runs the scalar one."""
     cloth = Body.cloth(0.5, 0.5, 4, 4, origin=(0.0, 0.05, 0.0), bending_stiffness=1e-3)
     params = PhysicsParams(mass=0.01, k_regular=500.0, k_face=100.0, integrator=integrator,
                            floor_damping=2.0, dt=2e-4, stiffness_damping=1e-3)
     rng = np.random.default_rng(5)
-    starts = cloth.positions + 0.02 * rng.standard_normal((3, cloth.num_particles, 3))
-    batch = Simulator(cloth, params, num_envs=3)
+    b = SPILL_MIN_BODIES + 1
+    starts = cloth.positions + 0.02 * rng.standard_normal((b, cloth.num_particles, 3))
+    batch = Simulator(cloth, params, num_envs=b)
     batch.x = starts
     singles = []
     for start in starts:
@@ -121,6 +125,7 @@ def test_a_batch_of_cloths_equals_separate_runs(integrator):
         batch.step(25)
         for sim in singles:
             sim.step(25)
+    assert not batch.unstable.any()  # frozen bodies would be trivially equal
     for i, sim in enumerate(singles):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
         np.testing.assert_array_equal(batch.v[i], sim.v[0])

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from msenv.physics.kernels.layout import SPILL_MIN_BODIES
 from tests.physics.conftest import assert_force_is_minus_the_energy_gradient
 
 LENGTH, RADIUS, EI, MU = 1.0, 0.02, 73.0, 1.0
@@ -160,13 +161,17 @@ def test_a_rod_folded_back_on_itself_is_flagged_unstable_and_stays_finite():
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_a_batch_of_rods_equals_separate_runs(integrator):
     """Rods with bending and twist, pinned at one end, falling onto the floor (friction):
-    each body of a batch steps bit for bit as it would alone."""
+    each body of a batch steps bit for bit as it would alone. The batch is large enough that
+    its hinges and folds take the spill path (layout.spill_arrays), the single runs the
+    scalar one."""
     rod = Body.rope(0.5, 8, origin=(0.0, 0.02, 0.0), stretch_stiffness=500.0,
                     bending_stiffness=0.02, twisting_stiffness=0.01).with_pinned([0])
     params = rod.rod.params(integrator=integrator, dt=1e-4, stiffness_damping=1e-3)
     rng = np.random.default_rng(3)
-    b = 4
-    masses = rng.uniform(0.005, 0.02, (b, rod.num_particles))
+    b = SPILL_MIN_BODIES + 1
+    # Heavy enough for the step: with 5 to 20 g the ghosts made every body unstable (frozen
+    # bodies are trivially equal) under explicit and semi-implicit Euler.
+    masses = rng.uniform(0.02, 0.05, (b, rod.num_particles))
     starts = rod.positions + 0.01 * rng.standard_normal((b, rod.num_particles, 3))
     batch = Simulator(rod, params, num_envs=b)
     batch.set_mass(masses)
@@ -184,6 +189,7 @@ def test_a_batch_of_rods_equals_separate_runs(integrator):
             sim.step(25)
         touched |= (batch.lowest_height() < 0.0).any()
     assert touched  # the floor took part
+    assert not batch.unstable.any()
     for i, sim in enumerate(singles):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
         np.testing.assert_array_equal(batch.v[i], sim.v[0])

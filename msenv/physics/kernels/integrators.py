@@ -54,8 +54,8 @@ def forces(state, bodies, topology, prm, nb, b0, b1, buffers, record):
     add_base(state, bodies, prm, nb, b0, b1, topology[5], f)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    bending_stage(state, topology[14], topology[15], prm, nb, b0, b1, f)
-    dihedral_stage(state, topology[16], topology[17], prm, nb, b0, b1, f)
+    bending_stage(state, topology[14], topology[15], prm, nb, b0, b1, f, scratch)
+    dihedral_stage(state, topology[16], topology[17], prm, nb, b0, b1, f, scratch)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6], buffers[7])
     add_floor(state, topology, prm, nb, b0, b1, f, contact, record)
 
@@ -86,8 +86,8 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
     rows = contact_rows(nb, b0)
     add_springs(state, bodies, topology, prm, nb, b0, b1, f, scratch)
     add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch)
-    bending_stage(state, topology[14], topology[15], prm, nb, b0, b1, f)
-    dihedral_stage(state, topology[16], topology[17], prm, nb, b0, b1, f)
+    bending_stage(state, topology[14], topology[15], prm, nb, b0, b1, f, scratch)
+    dihedral_stage(state, topology[16], topology[17], prm, nb, b0, b1, f, scratch)
     contact_stage(state, topology, prm, nb, b0, b1, f, buffers[6], buffers[7])
     for b in range(m):
         scratch[health + b] = 0.0
@@ -223,9 +223,9 @@ def _system_operator(p, out, x, bodies, topology, prm, h, nb, b0, b1, buffers):
     spring_operator(p, out, k, springs, types, spr, prm[DAMPING], prm[STIFFNESS_DAMPING], h, nb,
                     b0, b1, 1.0)
     bending_operator(x, p, out, topology[14], topology[15], h, prm[STIFFNESS_DAMPING],
-                     1.0, nb, b0, b1)
+                     1.0, nb, b0, b1, buffers[2])
     dihedral_operator(x, p, out, topology[16], topology[17], h, prm[STIFFNESS_DAMPING],
-                      1.0, nb, b0, b1)
+                      1.0, nb, b0, b1, buffers[2])
     _filter(out, topology, nb, b0, b1)
 
 
@@ -310,8 +310,10 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
             res[ry + b] -= h[o + b] * h[o + b] * kf * jacobian[ry + b] * v[ry + b]
     # The spring, bending and dihedral operators with no damping apply h^2 K alone.
     spring_operator(v, res, k, springs, types, spr, 0.0, 0.0, h, nb, b0, b1, -1.0)
-    bending_operator(x, v, res, topology[14], topology[15], h, 0.0, -1.0, nb, b0, b1)
-    dihedral_operator(x, v, res, topology[16], topology[17], h, 0.0, -1.0, nb, b0, b1)
+    bending_operator(x, v, res, topology[14], topology[15], h, 0.0, -1.0, nb, b0, b1,
+                     scratch)
+    dihedral_operator(x, v, res, topology[16], topology[17], h, 0.0, -1.0, nb, b0, b1,
+                      scratch)
     _filter(res, topology, nb, b0, b1)
 
     for r in range(rows):

@@ -66,7 +66,14 @@ NUM_WORK = 12
 # Rows of the per-body scratch array (K * P).
 (S_STEP, S_STRETCH, S_HEALTH, S_FASTEST, S_RR, S_RR_NEW, S_BB, S_PAP, S_ALPHA, S_BETA,
  S_CONVERGED, S_NORMAL) = range(12)
-NUM_SCRATCH = 12
+S_SPILL = 12
+"""then SPILL_ROWS rows that a stage writes an element's forces to before it adds them
+(spill_arrays)"""
+SPILL_ROWS = 12
+SPILL_MIN_BODIES = 8
+"""chunks of fewer bodies add an element's forces in its own loop, as scalar code: for one
+body the spill's extra passes made a cloth's folds 1.7x slower"""
+NUM_SCRATCH = S_SPILL + SPILL_ROWS
 
 # Rows of the per-body contact record (5 * P).
 C_FX, C_FY, C_FZ, C_NORMAL, C_PEAK = range(5)
@@ -114,6 +121,23 @@ COUNTED_DISTINCT = dict(COUNTED, pipeline_class=DistinctArrays)
 def row(r, num_bodies, b0):
     """Offset of row r for body b0 in a flat (R, P) array of row length num_bodies."""
     return uint64(r) * uint64(num_bodies) + uint64(b0)
+
+
+@njit(inline="always", **JIT)
+def spill_arrays(scratch, nb, b0):
+    """The SPILL_ROWS rows of the scratch array (flat (NUM_SCRATCH, P)) from S_SPILL on, from
+    body b0 on, as that many arrays. A stage whose element moves several particles computes
+    its forces into them env by env, then adds them a row at a time: in one loop, an
+    element's many rows of f would need more run-time overlap checks than LLVM makes, and
+    that loop would not vectorize at all. (Indexed from the chunk's first body: a signed
+    index b0 + b made LLVM gather and scatter, for numba's negative-index wraparound.)"""
+    a = S_SPILL * nb + b0  # each array runs past the chunk: only its first b1 - b0 are used
+    return (scratch[a:a + nb], scratch[a + nb:a + 2 * nb], scratch[a + 2 * nb:a + 3 * nb],
+            scratch[a + 3 * nb:a + 4 * nb], scratch[a + 4 * nb:a + 5 * nb],
+            scratch[a + 5 * nb:a + 6 * nb], scratch[a + 6 * nb:a + 7 * nb],
+            scratch[a + 7 * nb:a + 8 * nb], scratch[a + 8 * nb:a + 9 * nb],
+            scratch[a + 9 * nb:a + 10 * nb], scratch[a + 10 * nb:a + 11 * nb],
+            scratch[a + 11 * nb:a + 12 * nb])
 
 
 COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, a few seconds) ..."

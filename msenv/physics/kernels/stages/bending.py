@@ -33,7 +33,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import INNER_DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.layout import (INNER_DISTINCT, JIT, SPILL_MIN_BODIES,
+                                          STIFFNESS_DAMPING, row, spill_arrays)
 from msenv.physics.kernels.stages.optional import only_with_elements
 
 
@@ -103,6 +104,27 @@ def _edges(x, ri, rj, rk, n1, n2, b):
 
 
 @njit(inline="always", **JIT)
+def _hinge_force(x, v, ri, rj, rk, n1, n2, b, k, beta):
+    """The hinge's bending force on its particles (bending_law) for body b."""
+    a, e = _edges(x, ri, rj, rk, n1, n2, b)
+    va, ve = _edges(v, ri, rj, rk, n1, n2, b)
+    return bending_law(a, e, va, ve, k, beta)
+
+
+@njit(inline="always", **JIT)
+def _hinge_product(x, p, ri, rj, rk, n1, n2, b, hb, k, beta, sign):
+    """The hinge's sign (h^2 + h beta) 2 K D^T J^T J D p for body b (substep hb), J at x."""
+    a, e = _edges(x, ri, rj, rk, n1, n2, b)
+    pa, pe = _edges(p, ri, rj, rk, n1, n2, b)
+    la, lb, c, d = hinge_geometry(a, e)
+    w = curvature_rate(a, e, pa, pe, la, lb, c, d)
+    gax, gay, gaz, gbx, gby, gbz = curvature_transpose(a, e, w, la, lb, c, d)
+    s = sign * (hb * hb + hb * beta) * 2.0 * k
+    return (-s * gax, -s * gay, -s * gaz, s * (gax - gbx), s * (gay - gby), s * (gaz - gbz),
+            s * gbx, s * gby, s * gbz)
+
+
+@njit(inline="always", **JIT)
 def _add_hinge(f, ri, rj, rk, n1, n2, b, g):
     """f += the nine hinge forces g on particles i, j, k of body b."""
     f[ri + b] += g[0]
@@ -116,48 +138,86 @@ def _add_hinge(f, ri, rj, rk, n1, n2, b, g):
     f[rk + n2 + b] += g[8]
 
 
+@njit(inline="always", **JIT)
+def _spill(spill, b, g):
+    """The nine hinge forces g of body b into the spill arrays (written out: a tuple index
+    that varies would not vectorize)."""
+    spill[0][b], spill[1][b], spill[2][b] = g[0], g[1], g[2]
+    spill[3][b], spill[4][b], spill[5][b] = g[3], g[4], g[5]
+    spill[6][b], spill[7][b], spill[8][b] = g[6], g[7], g[8]
+
+
 @njit(**INNER_DISTINCT)
-def add_bending(state, hinges, stiffness, prm, nb, b0, b1, f):
+def _add_spill(f, spill, ri, rj, rk, nb, m):
+    """f += the spilled hinge forces on particles i, j, k (rows ri, rj, rk), a row at a time
+    (layout.spill_arrays)."""
+    rows = (ri, rj, rk)
+    for k in range(9):
+        r = rows[k // 3] + uint64((k % 3) * nb)
+        forces = spill[k]
+        for b in range(m):
+            f[r + b] += forces[b]
+
+
+@njit(**INNER_DISTINCT)
+def _spill_forces(x, v, spill, ri, rj, rk, k, beta, nb, m):
+    """_hinge_force in every env of the chunk, spilled."""
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    for b in range(m):
+        _spill(spill, b, _hinge_force(x, v, ri, rj, rk, n1, n2, b, k, beta))
+
+
+@njit(**INNER_DISTINCT)
+def _spill_products(x, p, h, spill, ri, rj, rk, k, beta, sign, nb, b0, m):
+    """_hinge_product in every env of the chunk, spilled."""
+    n1, n2, o = uint64(nb), uint64(2 * nb), uint64(b0)
+    for b in range(m):
+        _spill(spill, b, _hinge_product(x, p, ri, rj, rk, n1, n2, b, h[o + b], k, beta, sign))
+
+
+@njit(**INNER_DISTINCT)
+def add_bending(state, hinges, stiffness, prm, nb, b0, b1, f, scratch):
     """f += every rod hinge's bending force (with its Rayleigh damping) on bodies b0..b1.
-    hinges: (H, 3) particles (i, j, k); stiffness: (H,) K in N m."""
+    hinges: (H, 3) particles (i, j, k); stiffness: (H,) K in N m; scratch: the flat scratch
+    array, whose spill rows it uses from SPILL_MIN_BODIES bodies on."""
     x, v = state[0], state[1]
     m = uint64(b1 - b0)
     n1, n2 = uint64(nb), uint64(2 * nb)
     beta = prm[STIFFNESS_DAMPING]
+    spill = spill_arrays(scratch, nb, b0)
     for h in range(hinges.shape[0]):
         ri = row(3 * hinges[h, 0], nb, b0)
         rj = row(3 * hinges[h, 1], nb, b0)
         rk = row(3 * hinges[h, 2], nb, b0)
-        k = stiffness[h]
-        for b in range(m):
-            a, e = _edges(x, ri, rj, rk, n1, n2, b)
-            va, ve = _edges(v, ri, rj, rk, n1, n2, b)
-            _add_hinge(f, ri, rj, rk, n1, n2, b, bending_law(a, e, va, ve, k, beta))
+        if m < SPILL_MIN_BODIES:
+            for b in range(m):
+                _add_hinge(f, ri, rj, rk, n1, n2, b,
+                           _hinge_force(x, v, ri, rj, rk, n1, n2, b, stiffness[h], beta))
+        else:
+            _spill_forces(x, v, spill, ri, rj, rk, stiffness[h], beta, nb, m)
+            _add_spill(f, spill, ri, rj, rk, nb, m)
 
 
 @njit(**INNER_DISTINCT)
-def add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1):
+def add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1, scratch):
     """out += sign (h^2 + h beta) 2 K D^T J^T J D p for every rod hinge: the Gauss-Newton
     bending stiffness (and its Rayleigh damping) of the implicit solve, J taken at x."""
     m = uint64(b1 - b0)
     o = uint64(b0)
     n1, n2 = uint64(nb), uint64(2 * nb)
+    spill = spill_arrays(scratch, nb, b0)
     for hinge in range(hinges.shape[0]):
         ri = row(3 * hinges[hinge, 0], nb, b0)
         rj = row(3 * hinges[hinge, 1], nb, b0)
         rk = row(3 * hinges[hinge, 2], nb, b0)
         k = stiffness[hinge]
-        for b in range(m):
-            hb = h[o + b]
-            a, e = _edges(x, ri, rj, rk, n1, n2, b)
-            pa, pe = _edges(p, ri, rj, rk, n1, n2, b)
-            la, lb, c, d = hinge_geometry(a, e)
-            w = curvature_rate(a, e, pa, pe, la, lb, c, d)
-            gax, gay, gaz, gbx, gby, gbz = curvature_transpose(a, e, w, la, lb, c, d)
-            s = sign * (hb * hb + hb * beta) * 2.0 * k
-            _add_hinge(out, ri, rj, rk, n1, n2, b,
-                       (-s * gax, -s * gay, -s * gaz, s * (gax - gbx), s * (gay - gby),
-                        s * (gaz - gbz), s * gbx, s * gby, s * gbz))
+        if m < SPILL_MIN_BODIES:
+            for b in range(m):
+                _add_hinge(out, ri, rj, rk, n1, n2, b, _hinge_product(
+                    x, p, ri, rj, rk, n1, n2, b, h[o + b], k, beta, sign))
+        else:
+            _spill_products(x, p, h, spill, ri, rj, rk, k, beta, sign, nb, b0, m)
+            _add_spill(out, spill, ri, rj, rk, nb, m)
 
 
 bending_stage = only_with_elements(

@@ -40,7 +40,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from msenv.physics.kernels.layout import INNER_DISTINCT, JIT, STIFFNESS_DAMPING, row
+from msenv.physics.kernels.layout import (INNER_DISTINCT, JIT, SPILL_MIN_BODIES,
+                                          STIFFNESS_DAMPING, row, spill_arrays)
 from msenv.physics.kernels.stages.optional import only_with_elements
 
 
@@ -107,8 +108,30 @@ def _rate(d1, d2, d3, d4, q):
 
 
 @njit(inline="always", **JIT)
-def _add_element(f, r, n1, n2, b, s, d1, d2, d3, d4):
-    """f += s * grad phi on the element's particles (an axis point's half to each of its)."""
+def _element_force(x, v, r, n1, n2, b, k, beta):
+    """Element r's force -2 K (phi + beta dphi/dt) grad phi on body b: (s, d1, d2, d3, d4),
+    the force on point i being s d_i."""
+    p1, p2, p3, p4 = _points(x, r, n1, n2, b)
+    angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
+    rate = _rate(d1, d2, d3, d4, _points(v, r, n1, n2, b))
+    return -2.0 * k * (angle + beta * rate), d1, d2, d3, d4
+
+
+@njit(inline="always", **JIT)
+def _element_product(x, p, r, n1, n2, b, hb, k, beta, sign):
+    """Element r's sign (h^2 + h beta) 2 K (grad phi . p) grad phi on body b (substep hb),
+    as _element_force gives its force."""
+    p1, p2, p3, p4 = _points(x, r, n1, n2, b)
+    angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
+    along = _rate(d1, d2, d3, d4, _points(p, r, n1, n2, b))
+    return sign * (hb * hb + hb * beta) * 2.0 * k * along, d1, d2, d3, d4
+
+
+@njit(inline="always", **JIT)
+def _add_element(f, r, n1, n2, b, force):
+    """f += force (s, d1, d2, d3, d4), s d_i on the element's point i (an axis point's half to
+    each of its particles)."""
+    s, d1, d2, d3, d4 = force
     for c in range(3):
         o = uint64(0) if c == 0 else (n1 if c == 1 else n2)
         f[r[0] + o + b] += s * d1[c]
@@ -119,41 +142,92 @@ def _add_element(f, r, n1, n2, b, s, d1, d2, d3, d4):
         f[r[5] + o + b] += s * d4[c]
 
 
+@njit(inline="always", **JIT)
+def _spill(spill, b, force):
+    """The element's force (s, d1, d2, d3, d4) into the spill arrays at b (written out: a
+    tuple index that varies would not vectorize)."""
+    s, d1, d2, d3, d4 = force
+    spill[0][b], spill[1][b], spill[2][b] = s * d1[0], s * d1[1], s * d1[2]
+    spill[3][b], spill[4][b], spill[5][b] = s * d2[0], s * d2[1], s * d2[2]
+    spill[6][b], spill[7][b], spill[8][b] = s * d3[0], s * d3[1], s * d3[2]
+    spill[9][b], spill[10][b], spill[11][b] = s * d4[0], s * d4[1], s * d4[2]
+
+
 @njit(**INNER_DISTINCT)
-def add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f):
+def _add_spill(f, spill, r, nb, m):
+    """f += the spilled s grad phi on the element's particles at rows r (an axis point's half
+    to each of its two, which may be one particle), a row at a time (layout.spill_arrays).
+    0.5 s d is 0.5 (s d) exactly: the same numbers as _add_element's."""
+    for c in range(3):
+        o = uint64(c * nb)
+        for b in range(m):
+            f[r[0] + o + b] += spill[c][b]
+        for b in range(m):
+            f[r[1] + o + b] += 0.5 * spill[3 + c][b]
+        for b in range(m):
+            f[r[2] + o + b] += 0.5 * spill[3 + c][b]
+        for b in range(m):
+            f[r[3] + o + b] += 0.5 * spill[6 + c][b]
+        for b in range(m):
+            f[r[4] + o + b] += 0.5 * spill[6 + c][b]
+        for b in range(m):
+            f[r[5] + o + b] += spill[9 + c][b]
+
+
+@njit(**INNER_DISTINCT)
+def _spill_forces(x, v, spill, r, k, beta, nb, m):
+    """_element_force of element r in every env of the chunk, spilled."""
+    n1, n2 = uint64(nb), uint64(2 * nb)
+    for b in range(m):
+        _spill(spill, b, _element_force(x, v, r, n1, n2, b, k, beta))
+
+
+@njit(**INNER_DISTINCT)
+def _spill_products(x, p, h, spill, r, k, beta, sign, nb, b0, m):
+    """_element_product of element r in every env of the chunk, spilled."""
+    n1, n2, o = uint64(nb), uint64(2 * nb), uint64(b0)
+    for b in range(m):
+        _spill(spill, b, _element_product(x, p, r, n1, n2, b, h[o + b], k, beta, sign))
+
+
+@njit(**INNER_DISTINCT)
+def add_dihedrals(state, elements, stiffness, prm, nb, b0, b1, f, scratch):
     """f += every dihedral element's force -2 K (phi + beta dphi/dt) grad phi on bodies
-    b0..b1. elements: (D, 6) particles; stiffness: (D,) K in N m (J per rad^2)."""
+    b0..b1. elements: (D, 6) particles; stiffness: (D,) K in N m (J per rad^2); scratch: the
+    flat scratch array, whose spill rows it uses from SPILL_MIN_BODIES bodies on."""
     x, v = state[0], state[1]
     m = uint64(b1 - b0)
     n1, n2 = uint64(nb), uint64(2 * nb)
     beta = prm[STIFFNESS_DAMPING]
+    spill = spill_arrays(scratch, nb, b0)
     for d in range(elements.shape[0]):
         r = _rows(elements, d, nb, b0)
-        k = stiffness[d]
-        for b in range(m):
-            p1, p2, p3, p4 = _points(x, r, n1, n2, b)
-            angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
-            rate = _rate(d1, d2, d3, d4, _points(v, r, n1, n2, b))
-            _add_element(f, r, n1, n2, b, -2.0 * k * (angle + beta * rate), d1, d2, d3, d4)
+        if m < SPILL_MIN_BODIES:
+            for b in range(m):
+                _add_element(f, r, n1, n2, b, _element_force(x, v, r, n1, n2, b,
+                                                              stiffness[d], beta))
+        else:
+            _spill_forces(x, v, spill, r, stiffness[d], beta, nb, m)
+            _add_spill(f, spill, r, nb, m)
 
 
 @njit(**INNER_DISTINCT)
-def add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1):
+def add_dihedral_operator(x, p, out, elements, stiffness, h, beta, sign, nb, b0, b1, scratch):
     """out += sign (h^2 + h beta) 2 K (grad phi . p) grad phi for every element: its
     Gauss-Newton stiffness (and Rayleigh damping) in the implicit solve, grad phi at x."""
     m = uint64(b1 - b0)
     o = uint64(b0)
     n1, n2 = uint64(nb), uint64(2 * nb)
+    spill = spill_arrays(scratch, nb, b0)
     for d in range(elements.shape[0]):
         r = _rows(elements, d, nb, b0)
-        k = stiffness[d]
-        for b in range(m):
-            hb = h[o + b]
-            p1, p2, p3, p4 = _points(x, r, n1, n2, b)
-            angle, d1, d2, d3, d4 = dihedral_gradient(p1, p2, p3, p4)
-            along = _rate(d1, d2, d3, d4, _points(p, r, n1, n2, b))
-            _add_element(out, r, n1, n2, b, sign * (hb * hb + hb * beta) * 2.0 * k * along,
-                         d1, d2, d3, d4)
+        if m < SPILL_MIN_BODIES:
+            for b in range(m):
+                _add_element(out, r, n1, n2, b, _element_product(
+                    x, p, r, n1, n2, b, h[o + b], stiffness[d], beta, sign))
+        else:
+            _spill_products(x, p, h, spill, r, stiffness[d], beta, sign, nb, b0, m)
+            _add_spill(out, spill, r, nb, m)
 
 
 dihedral_stage = only_with_elements(
