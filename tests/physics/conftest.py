@@ -51,6 +51,7 @@ def assert_batch_equals_runs_alone(body, params, start, calls, substeps):
         batch.step(substeps)
         for sim in singles:
             sim.step(substeps)
+    assert not batch.unstable.any()  # frozen bodies would be trivially equal
     for i, sim in enumerate(singles):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
         np.testing.assert_array_equal(batch.v[i], sim.v[0])
