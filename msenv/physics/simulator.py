@@ -27,7 +27,7 @@ STATE_LIMIT = POSITION_LIMIT
 # overlap checks between rows of one array), yet a small body's chunk stays in the core's L2
 # over all substeps: 256 cubes of 8 particles measured best at B = 4096 on two threads. Larger
 # bodies overflow L2 at any useful chunk, and there the loops' length wins: a chunk of at
-# least _CHUNK_MIN bodies (a cloth of 1,089 particles ran 2.7x faster in chunks of 64 than of 8).
+# least _CHUNK_MIN bodies.
 _CHUNK_FLOATS = 6144
 _CHUNK_MIN = 64
 # Below this many bodies one thread is faster than waking the pool.

@@ -71,8 +71,8 @@ S_SPILL = 12
 (spill_arrays)"""
 SPILL_ROWS = 12
 SPILL_MIN_BODIES = 8
-"""chunks of fewer bodies add an element's forces in its own loop, as scalar code: for one
-body the spill's extra passes made a cloth's folds 1.7x slower"""
+"""chunks of fewer bodies add an element's forces in its own loop, as scalar code: for so
+few, the spill's extra passes cost more than vectorizing gains"""
 NUM_SCRATCH = S_SPILL + SPILL_ROWS
 
 # Rows of the per-body contact record (5 * P).
