@@ -140,6 +140,19 @@ def spill_arrays(scratch, nb, b0):
             scratch[a + 11 * nb:a + 12 * nb])
 
 
+@njit(**INNER_DISTINCT)
+def add_spill(f, spill, rows, nb, m):
+    """f += the spilled forces of an element's particles, a row at a time (one row stream of
+    f per loop, which vectorizes): spill[3 p + c][b] onto component c (x, y, z) of the
+    particle whose x row, chunk start included, is rows[p], for the chunk's m bodies b (the
+    spill indexed from the chunk's first body, as spill_arrays gives it)."""
+    for k in range(3 * len(rows)):
+        r = rows[k // 3] + uint64((k % 3) * nb)
+        forces = spill[k]
+        for b in range(m):
+            f[r + b] += forces[b]
+
+
 COMPILE_NOTICE = "msenv: compiling the physics kernels (once per machine, a few seconds) ..."
 
 

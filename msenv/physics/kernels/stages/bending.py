@@ -34,7 +34,8 @@ import numpy as np
 from numba import njit, uint64
 
 from msenv.physics.kernels.layout import (INNER_DISTINCT, JIT, SPILL_MIN_BODIES,
-                                          STIFFNESS_DAMPING, row, spill_arrays)
+                                          STIFFNESS_DAMPING, add_spill, row,
+                                          spill_arrays)
 from msenv.physics.kernels.stages.optional import only_with_elements
 
 
@@ -148,18 +149,6 @@ def _spill(spill, b, g):
 
 
 @njit(**INNER_DISTINCT)
-def _add_spill(f, spill, ri, rj, rk, nb, m):
-    """f += the spilled hinge forces on particles i, j, k (rows ri, rj, rk), a row at a time
-    (layout.spill_arrays)."""
-    rows = (ri, rj, rk)
-    for k in range(9):
-        r = rows[k // 3] + uint64((k % 3) * nb)
-        forces = spill[k]
-        for b in range(m):
-            f[r + b] += forces[b]
-
-
-@njit(**INNER_DISTINCT)
 def _spill_forces(x, v, spill, ri, rj, rk, k, beta, nb, m):
     """_hinge_force in every env of the chunk, spilled."""
     n1, n2 = uint64(nb), uint64(2 * nb)
@@ -195,7 +184,7 @@ def add_bending(state, hinges, stiffness, prm, nb, b0, b1, f, scratch):
                            _hinge_force(x, v, ri, rj, rk, n1, n2, b, stiffness[h], beta))
         else:
             _spill_forces(x, v, spill, ri, rj, rk, stiffness[h], beta, nb, m)
-            _add_spill(f, spill, ri, rj, rk, nb, m)
+            add_spill(f, spill, (ri, rj, rk), nb, m)
 
 
 @njit(**INNER_DISTINCT)
@@ -217,7 +206,7 @@ def add_bending_operator(x, p, out, hinges, stiffness, h, beta, sign, nb, b0, b1
                     x, p, ri, rj, rk, n1, n2, b, h[o + b], k, beta, sign))
         else:
             _spill_products(x, p, h, spill, ri, rj, rk, k, beta, sign, nb, b0, m)
-            _add_spill(out, spill, ri, rj, rk, nb, m)
+            add_spill(out, spill, (ri, rj, rk), nb, m)
 
 
 bending_stage = only_with_elements(

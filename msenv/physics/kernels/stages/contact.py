@@ -64,7 +64,7 @@ from msenv.physics.kernels.addresses import address_of, call_at
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
                                           CONTACT_MU, FRICTION_V, INNER, INNER_DISTINCT, JIT,
-                                          row)
+                                          add_spill, row)
 
 
 SHEET = 2
@@ -485,27 +485,23 @@ def _frame(frames, fr, b):
 
 
 @njit(inline="always", **JIT)
-def _spill(spill, b0, b, forces):
+def _chunk_spill(buffer, b0):
+    """The 12 spill arrays of the contact buffer from body b0 on: indexed from the chunk's
+    first body, as layout.add_spill takes them (a signed index b0 + b would make LLVM gather
+    and scatter, for numba's negative-index wraparound)."""
+    s = buffer[SPILL:]
+    return (s[0][b0:], s[1][b0:], s[2][b0:], s[3][b0:], s[4][b0:], s[5][b0:], s[6][b0:],
+            s[7][b0:], s[8][b0:], s[9][b0:], s[10][b0:], s[11][b0:])
+
+
+@njit(inline="always", **JIT)
+def _spill(spill, b, forces):
     """One env's 12 contact forces into the spill arrays (written out: a tuple index that
-    varies would not vectorize; unsigned, as a signed index's wraparound would gather)."""
-    i = uint64(b0) + b
-    spill[0][i], spill[1][i], spill[2][i] = forces[0], forces[1], forces[2]
-    spill[3][i], spill[4][i], spill[5][i] = forces[3], forces[4], forces[5]
-    spill[6][i], spill[7][i], spill[8][i] = forces[6], forces[7], forces[8]
-    spill[9][i], spill[10][i], spill[11][i] = forces[9], forces[10], forces[11]
-
-
-@njit(**INNER_DISTINCT)
-def _add_spill(f, spill, r0, r1, r2, r3, nb, b0, m):
-    """f's particles at rows r0..r3 += the spilled forces, a row at a time (one row stream of
-    f per loop, which vectorizes)."""
-    rows = (r0, r1, r2, r3)
-    o = uint64(b0)
-    for k in range(12):
-        r = rows[k // 3] + uint64((k % 3) * nb)
-        forces = spill[k]
-        for b in range(m):
-            f[r + b] += forces[o + b]
+    varies would not vectorize)."""
+    spill[0][b], spill[1][b], spill[2][b] = forces[0], forces[1], forces[2]
+    spill[3][b], spill[4][b], spill[5][b] = forces[3], forces[4], forces[5]
+    spill[6][b], spill[7][b], spill[8][b] = forces[6], forces[7], forces[8]
+    spill[9][b], spill[10][b], spill[11][b] = forces[9], forces[10], forces[11]
 
 
 @njit(**INNER_DISTINCT)
@@ -523,7 +519,7 @@ def _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin):
 def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, margin):
     """edge_law's forces on the ends of edges rp0-rp1 and rq0-rq1, in every env, spilled."""
     for b in range(m):
-        _spill(spill, b0, b, edge_law(
+        _spill(spill, b, edge_law(
             _point(x, rp0, nb, b), _point(x, rp1, nb, b), _point(x, rq0, nb, b),
             _point(x, rq1, nb, b), _point(v, rp0, nb, b), _point(v, rp1, nb, b),
             _point(v, rq0, nb, b), _point(v, rq1, nb, b), kc, cc, mu, eps2, margin))
@@ -562,7 +558,7 @@ def _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu, eps
         _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
         _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2,
         margin, band, kind, centre)
-    _spill(spill, b0, b, forces)
+    _spill(spill, b, forces)
     return 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
 
 
@@ -591,7 +587,8 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
     kc, cc, mu, eps2, margin, band = _laws(prm)
     base, _, node_box = _box_rows(topology)
     m = uint64(b1 - b0)
-    boxes, frames, spill = buffer[:FRAMES], buffer[FRAMES:SPILL], buffer[SPILL:]
+    boxes, frames = buffer[:FRAMES], buffer[FRAMES:SPILL]
+    spill = _chunk_spill(buffer, b0)
     triangle_start = topology[7]
     # A component has outer faces or sheet faces, not both (Body checks): a sheet meets only
     # volumes' particles.
@@ -625,7 +622,7 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                         if _face_forces(x, v, frames, spill, boxes, px, r0, r1, r2, fr, nb, b0,
                                         m, kc, cc, mu, eps2, margin, band, kind,
                                         a) > 0:
-                            _add_spill(f, spill, px, r0, r1, r2, nb, b0, m)
+                            add_spill(f, spill, (px, r0, r1, r2), nb, m)
             i += 1  # into its first child, or (a leaf) past it
 
 
@@ -638,7 +635,7 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
     kc, cc, mu, eps2, margin, _ = _laws(prm)
     _, edge_box, node_box = _box_rows(topology)
     m = uint64(b1 - b0)
-    boxes, spill = buffer[:FRAMES], buffer[SPILL:]
+    boxes, spill = buffer[:FRAMES], _chunk_spill(buffer, b0)
     for leaf in range(node_start[1, a], node_start[1, a + 1]):
         if nodes[leaf, 2] != leaf + 1:
             continue
@@ -659,7 +656,7 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                         if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
                             _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc,
                                          mu, eps2, margin)
-                            _add_spill(f, spill, rp0, rp1, rq0, rq1, nb, b0, m)
+                            add_spill(f, spill, (rp0, rp1, rq0, rq1), nb, m)
             i += 1
 
 
