@@ -184,11 +184,14 @@ class Simulator:
                   self._store_muscle_inv_rest.reshape(-1))
         # A body with rod hinges gets their (H,) bending constants; one without, a 2-D empty
         # array, by whose type its kernels leave the bending stage out (stages/bending.py).
-        self._hinges = np.ascontiguousarray(body.rod_hinges, dtype=np.int64)
-        hinge_stiffness = (np.ascontiguousarray(body.rod_hinge_stiffness) if body.num_hinges
-                           else np.zeros((0, 0)))
-        self._dihedrals = np.ascontiguousarray(body.dihedral_elements, dtype=np.int64)
-        dihedral_stiffness = (np.ascontiguousarray(body.dihedral_stiffness)
+        # Copies (np.array), never the body's read-only arrays: numba types an array's
+        # writeability, and a body unpickled or deep-copied has writeable ones, which would
+        # compile the kernels again (and miss the cache a precompile helper filled).
+        self._hinges = np.array(body.rod_hinges, dtype=np.int64)
+        hinge_stiffness = (np.array(body.rod_hinge_stiffness, dtype=np.float64)
+                           if body.num_hinges else np.zeros((0, 0)))
+        self._dihedrals = np.array(body.dihedral_elements, dtype=np.int64)
+        dihedral_stiffness = (np.array(body.dihedral_stiffness, dtype=np.float64)
                               if len(self._dihedrals) else np.zeros((0, 0)))
         # The strain-limited springs that can move (not both ends pinned) and their longest
         # lengths (stages/strain_limit.py), or a 2-D empty array for a body without, which

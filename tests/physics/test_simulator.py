@@ -327,3 +327,27 @@ def test_the_first_compilation_in_a_process_says_so(tmp_path):
                           env={**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)},
                           timeout=300)
     assert COMPILE_NOTICE not in warm.stderr  # loaded from the cache: nothing to say
+
+
+def _kernel_types(sim):
+    import numba
+
+    return tuple(numba.typeof(a) for a in sim._kernel_args)  # what the kernels take
+
+
+@pytest.mark.parametrize("make", [
+    lambda: Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0))),
+    lambda: Body.rope(1.0, 8, bending_stiffness=1e-3, twisting_stiffness=1e-3),
+    lambda: Body.cloth(1.0, 1.0, 3, 3, bending_stiffness=1e-3),
+], ids=["scene", "rope", "cloth"])
+def test_a_pickled_or_copied_body_steps_with_the_same_kernel_types(make):
+    # numba types an array's writeability: a body that went through pickle (a helper
+    # process, SubprocVecEnv) or deepcopy must not compile the kernels again.
+    import copy
+    import pickle
+
+    body = make()
+    types = _kernel_types(Simulator(body))
+    assert _kernel_types(Simulator(pickle.loads(pickle.dumps(body)))) == types
+    assert _kernel_types(Simulator(copy.deepcopy(body))) == types
+
