@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from msenv.physics import kernels
+from msenv.physics import kernels, precompile
 from msenv.physics.body import POSITION_LIMIT, Body, cell_volumes
 from msenv.physics.kernels.layout import W_FORCE
-from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_functions
+from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_signatures
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
 from msenv.physics.kernels.stages.muscles import set_actuation
@@ -527,20 +528,37 @@ class Simulator:
             raise ValueError("forces must be finite (no NaN or inf)")
         return array.transpose(1, 2, 0)
 
+    def _calls(self, substeps: int) -> list[tuple]:
+        """The kernel's calls for a step: one over all chunks when threaded, else one per
+        chunk (mostly just one)."""
+        return ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
+                [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
+
+    def _compile_kernel(self) -> tuple:
+        """Compile (or load from numba's cache) this simulator's kernel without running it
+        (for msenv.physics.precompile's helper); its argument types."""
+        signature = tuple(numba.typeof(a) for a in self._calls(1)[0])
+        self._advance.compile(signature)
+        return signature
+
+    def _contact_signatures(self) -> dict:
+        """The contact stage's functions and the argument types the kernel calls them with
+        (contact.contact_signatures), for a scene."""
+        state, _, topology, prm, buffers = self._kernel_args
+        return contact_signatures(state, topology, prm, buffers[0][W_FORCE], buffers[6],
+                                  self._contact_function)
+
     def _call_kernel(self, substeps: int) -> None:
         # The arrays and their types never change, so after the first call the compiled entry
         # point is called directly, without numba's per-call type dispatch (a noticeable
         # share of a step of one small body).
-        # Threaded: one call over all chunks; else one call per chunk (mostly just one).
-        calls = ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
-                 [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
+        calls = self._calls(substeps)
         if self._entry is None:
-            state, _, topology, prm, buffers = self._kernel_args
-            if self._contact_function[0] == 0 and buffers[6].ndim == 1:
-                with kernels.compile_notice():
-                    self._contact_function[:] = contact_functions(
-                        state, topology, prm, buffers[0][W_FORCE], buffers[6],
-                        self._contact_function)
+            if self._contact_function[0] == 0 and self._kernel_args[4][6].ndim == 1:
+                with kernels.compile_notice():  # a helper compiles the kernel meanwhile
+                    self._contact_function[:] = precompile.contact_addresses(
+                        self._contact_signatures(),
+                        None if self._advance.overloads else self)
             compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1

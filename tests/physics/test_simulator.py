@@ -351,3 +351,39 @@ def test_a_pickled_or_copied_body_steps_with_the_same_kernel_types(make):
     assert _kernel_types(Simulator(pickle.loads(pickle.dumps(body)))) == types
     assert _kernel_types(Simulator(copy.deepcopy(body))) == types
 
+
+def test_the_kernel_compiled_ahead_is_the_one_a_step_calls():
+    sim = Simulator(Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0))))
+    sim.step(1)
+    compiled = set(sim._advance.overloads)
+    assert sim._compile_kernel() in compiled
+    assert set(sim._advance.overloads) == compiled  # nothing new compiled
+
+
+def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
+    # A fresh numba cache: the helper (msenv.physics.precompile) compiles the kernel into it;
+    # a later process's first step of the scene then compiles only the contact stage.
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    scene = "Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0)))"
+    helper = subprocess.run([sys.executable, "-c", (
+        "import sys\nfrom msenv.physics import Body, Simulator, precompile\n"
+        f"helper = precompile.start(Simulator({scene}))\n"
+        "sys.exit(helper.wait(timeout=300))\n")],
+        capture_output=True, text=True, env=env, timeout=320)
+    assert helper.returncode == 0, helper.stderr
+    step = subprocess.run([sys.executable, "-c", (
+        "from numba.core import event\nfrom msenv.physics import Body, Simulator\n"
+        "class Names(event.Listener):\n"
+        "    def on_start(self, ev): print(ev.data['dispatcher'].py_func.__name__)\n"
+        "    def on_end(self, ev): pass\n"
+        "event.register('numba:compile', Names())\n"
+        f"Simulator({scene}).step(1)\n")],
+        capture_output=True, text=True, env=env, timeout=300)
+    assert step.returncode == 0, step.stderr
+    compiled = set(step.stdout.split())
+    assert {"face_walk", "edge_walk", "add_contact"} <= compiled  # this process's share
+    assert "chunk_semi_implicit" not in compiled, compiled  # the helper's

@@ -20,6 +20,14 @@ from numba.core.callconv import excinfo_t
 from numba.extending import intrinsic
 
 
+DEFERRED = False
+"""True only in the helper process of msenv.physics.precompile: it compiles a scene's kernel
+for numba's disk cache before the contact stage that the kernel calls, which the process that
+steps the scene compiles meanwhile, for the same types (contact.contact_signatures).
+Everywhere else a caller compiles only after its callee, which the check in call_at makes
+sure of."""
+
+
 def address_of(dispatcher, signature: tuple) -> int:
     """The address of `dispatcher` (an njit function returning nothing, best compiled without
     the wrapper for calls from Python: layout.INNER) compiled, or loaded from numba's cache,
@@ -42,7 +50,7 @@ def call_at(dispatcher):
 
     def call(typingctx, address, args):
         argtys = tuple(args.types)
-        if argtys not in dispatcher.overloads:
+        if argtys not in dispatcher.overloads and not DEFERRED:
             raise errors.TypingError(
                 f"{name} is not compiled for the kernel's argument types {argtys} (only for "
                 f"{list(dispatcher.overloads)}): compile it (addresses.address_of) before the "

@@ -39,7 +39,7 @@ The kernels take their arrays in four groups (tuples, which numba passes as thei
                stage's flat buffer (contact.buffer_rows), or a 2-D empty array for a single
                body, whose kernels then leave the contact stage out; contact_function:
                (contact.NUM_FUNCTIONS,) uint64, the addresses of the compiled contact stage
-               and its walks (contact.contact_functions)
+               and its walks (msenv.physics.precompile.contact_addresses)
 and the parameter table `prm` (NUM_PRM,), indexed by the names below and nowhere else by
 number.
 """

@@ -531,35 +531,23 @@ def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, c
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
     every env; in how many envs they touch. (One pass for both: a candidate that passes its
     prism's box mostly touches.) own: the box row of the particle's component, whose centre
-    only a sheet's triangle reads (two loops, so that a face's does not load it)."""
+    only a sheet's triangle uses; a face's loads it too, so that the law's code is compiled
+    once, not once for each kind (a few seconds of the first step)."""
     touching = 0
-    if kind >= SHEET:
-        r = row(own, nb, b0)
-        lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-        hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-        for b in range(m):
-            centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
-                      0.5 * (lz[r + b] + hz[r + b]))
-            touching += _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu,
-                                  eps2, margin, band, kind, centre)
-    else:
-        for b in range(m):
-            touching += _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu,
-                                  eps2, margin, band, kind, (0.0, 0.0, 0.0))
+    r = row(own, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for b in range(m):
+        centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
+                  0.5 * (lz[r + b] + hz[r + b]))
+        forces = contact_law(
+            _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
+            _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
+            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu,
+            eps2, margin, band, kind, centre)
+        _spill(spill, b, forces)
+        touching += 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
     return touching
-
-
-@njit(inline="always", **JIT)
-def _face_env(x, v, frames, spill, p, r0, r1, r2, fr, nb, b0, b, kc, cc, mu, eps2, margin,
-              band, kind, centre):
-    """_face_forces for env b: its forces spilled; 1 if they touch, else 0."""
-    forces = contact_law(
-        _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
-        _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
-        _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2,
-        margin, band, kind, centre)
-    _spill(spill, b, forces)
-    return 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
 
 
 @njit(inline="always", **JIT)
@@ -722,8 +710,9 @@ def contact_stage(state, topology, prm, nb, b0, b1, f, boxes, function):
     Chosen when the caller compiles, by the type of `boxes`: the Simulator passes the flat
     contact buffer (1-D) for a scene and a 2-D empty array for a single body, whose kernels then never
     compile the contact stage. A scene's kernels call add_contact through its address,
-    function[0] (contact_functions), and it calls its walks likewise, instead of linking
-    their code into theirs (kernels/addresses.py): contact is most of a scene's code."""
+    function[0] (msenv.physics.precompile.contact_addresses), and it calls its walks likewise,
+    instead of linking their code into theirs (kernels/addresses.py): contact is most of a
+    scene's code."""
 
 
 @overload(contact_stage, jit_options=INNER_DISTINCT)
@@ -742,7 +731,8 @@ def _contact(state, topology, prm, nb, b0, b1, f, boxes, function):
 _call_add_contact = call_at(add_contact)
 
 NUM_FUNCTIONS = 3
-"""the contact stage's addresses (contact_functions): add_contact, face_walk, edge_walk"""
+"""the contact stage's addresses (msenv.physics.precompile.contact_addresses): add_contact,
+face_walk, edge_walk"""
 
 
 @njit(inline="always", **JIT)
@@ -764,14 +754,15 @@ def contact_arrays(flat, topology, nb):
             flat[w + 10 * nb:w + 11 * nb], flat[w + 11 * nb:w + 12 * nb])
 
 
-def contact_functions(state, topology, prm, f, boxes, function) -> list[int]:
-    """The addresses of add_contact, face_walk and edge_walk compiled (or loaded from numba's
-    cache) for these arguments' types, as the kernels pass them (nb, b0 and b1 as int64, the
-    flat contact buffer `boxes` split by contact_arrays; function: the (NUM_FUNCTIONS,)
-    uint64 array that will hold the addresses). The walks first: add_contact's call of
-    each compiles only for the types they were compiled for."""
+def contact_signatures(state, topology, prm, f, boxes, function) -> dict:
+    """name -> (dispatcher, argument types) of face_walk, edge_walk and add_contact, in the
+    order they must compile (add_contact's call of each walk compiles only for the types it
+    was compiled for), for these arguments' types as the kernels pass them (nb, b0 and b1 as
+    int64, the flat contact buffer `boxes` split by contact_arrays; function: the
+    (NUM_FUNCTIONS,) uint64 array that will hold the addresses)."""
     common = (typeof(state), typeof(topology), typeof(prm), types.int64, types.int64,
               types.int64, typeof(f), types.UniTuple(typeof(boxes), NUM_ARRAYS))
-    walks = [address_of(walk, (*common, types.int64, types.int64))
-             for walk in (face_walk, edge_walk)]
-    return [address_of(add_contact, (*common, typeof(function))), *walks]
+    return {"face_walk": (face_walk, (*common, types.int64, types.int64)),
+            "edge_walk": (edge_walk, (*common, types.int64, types.int64)),
+            "add_contact": (add_contact, (*common, typeof(function)))}
+
