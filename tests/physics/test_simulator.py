@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
+from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator, precompile
 
 from .conftest import perturbed_cube
 
@@ -353,13 +353,17 @@ def test_a_pickled_or_copied_body_steps_with_the_same_kernel_types(make):
 
 
 def test_the_kernel_compiled_ahead_is_the_one_a_step_calls():
+    # The helper's signature is the one numba's dispatch computes for a step's call.
     sim = Simulator(Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0))))
-    sim.step(1)
-    compiled = set(sim._advance.overloads)
-    assert sim._compile_kernel() in compiled
-    assert set(sim._advance.overloads) == compiled  # nothing new compiled
+    sim.step(1)  # the contact stage first: here, unlike in the helper, the kernel needs it
+    dispatched = tuple(sim._advance.typeof_pyval(a) for a in sim._calls(1)[0])
+    assert dispatched in sim._advance.overloads
+    before = set(sim._advance.overloads)
+    assert sim._compile_kernel() == dispatched
+    assert set(sim._advance.overloads) == before  # nothing else compiled
 
 
+@pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
 def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
     # A fresh numba cache: the helper (msenv.physics.precompile) compiles the kernel into it;
     # a later process's first step of the scene then compiles only the contact stage.
@@ -376,7 +380,8 @@ def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
         capture_output=True, text=True, env=env, timeout=320)
     assert helper.returncode == 0, helper.stderr
     step = subprocess.run([sys.executable, "-c", (
-        "from numba.core import event\nfrom msenv.physics import Body, Simulator\n"
+        "from numba.core import event\nfrom msenv.physics import Body, Simulator, precompile\n"
+        "precompile.start = lambda simulator: None\n"  # no helper here: the first one's cache
         "class Names(event.Listener):\n"
         "    def on_start(self, ev): print(ev.data['dispatcher'].py_func.__name__)\n"
         "    def on_end(self, ev): pass\n"
@@ -387,3 +392,25 @@ def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
     compiled = set(step.stdout.split())
     assert {"face_walk", "edge_walk", "add_contact"} <= compiled  # this process's share
     assert "chunk_semi_implicit" not in compiled, compiled  # the helper's
+
+
+def test_concurrent_cache_saves_keep_every_overload_apart(tmp_path):
+    # Two processes saving new entries to one numba cache index at once (what the test run's
+    # workers and a scene's compile helper do): every key keeps its own data file.
+    import subprocess
+    import sys
+
+    script = ("import sys\nimport msenv.physics  # installs the lock\n"
+              "from numba.core.caching import IndexDataCacheFile\n"
+              "cache = IndexDataCacheFile(sys.argv[1], 'race', 'stamp')\n"
+              "for i in range(300):\n    cache.save((sys.argv[2], i), (sys.argv[2], i))\n")
+    runs = [subprocess.Popen([sys.executable, "-c", script, str(tmp_path), tag])
+            for tag in ("a", "b")]
+    assert [run.wait(timeout=120) for run in runs] == [0, 0]
+    from numba.core.caching import IndexDataCacheFile
+
+    cache = IndexDataCacheFile(str(tmp_path), "race", "stamp")
+    index = cache._load_index()
+    assert len(index) == 600
+    for key, name in index.items():
+        assert cache._load_data(name) == key

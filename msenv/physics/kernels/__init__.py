@@ -42,7 +42,40 @@ def _drop_stale_caches() -> None:
         pass
 
 
+def _lock_cache_saves() -> None:
+    """Make numba's cache saves exclusive between processes (fcntl, where there is one).
+
+    numba saves an overload by reading the function's index, taking the first free data
+    file number and writing both, unlocked: two processes that compile new overloads of one
+    function at once (the test run's workers, a scene's compile helper, msenv.physics.
+    precompile) can both take the same number, and the index then names one overload's data
+    for the other's key, which a later process loads as compiled code (numba issue 10128).
+    Each save here holds an exclusive lock on one file in its cache folder."""
+    try:
+        import fcntl
+
+        from numba.core.caching import IndexDataCacheFile
+    except ImportError:
+        return
+    save = IndexDataCacheFile.save
+    if getattr(save, "locked", False):
+        return
+
+    def locked_save(self, key, data):
+        try:
+            handle = open(Path(self._cache_path) / "msenv-save.lock", "a")
+        except OSError:  # a folder numba can write but we cannot lock in: save as numba does
+            return save(self, key, data)
+        with handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)  # released when the file closes
+            return save(self, key, data)
+
+    locked_save.locked = True
+    IndexDataCacheFile.save = locked_save
+
+
 _drop_stale_caches()
+_lock_cache_saves()
 
 from msenv.physics.kernels.integrators import SCHEMES, _explicit_substep, forces  # noqa: E402
 from msenv.physics.kernels.layout import *  # noqa: E402,F401,F403

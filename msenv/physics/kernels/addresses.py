@@ -20,12 +20,12 @@ from numba.core.callconv import excinfo_t
 from numba.extending import intrinsic
 
 
-DEFERRED = False
-"""True only in the helper process of msenv.physics.precompile: it compiles a scene's kernel
-for numba's disk cache before the contact stage that the kernel calls, which the process that
-steps the scene compiles meanwhile, for the same types (contact.contact_signatures).
-Everywhere else a caller compiles only after its callee, which the check in call_at makes
-sure of."""
+DEFERRED: dict = {}
+"""In the helper process of msenv.physics.precompile only: callee name -> the argument types
+the process that steps the scene compiles it for meanwhile (contact.contact_signatures). The
+helper compiles the kernel for numba's disk cache before the callee, and call_at takes a
+call with exactly those types as compiled. Everywhere else (empty) a caller compiles only
+after its callee, which call_at checks."""
 
 
 def address_of(dispatcher, signature: tuple) -> int:
@@ -50,7 +50,7 @@ def call_at(dispatcher):
 
     def call(typingctx, address, args):
         argtys = tuple(args.types)
-        if argtys not in dispatcher.overloads and not DEFERRED:
+        if argtys not in dispatcher.overloads and DEFERRED.get(name) != argtys:
             raise errors.TypingError(
                 f"{name} is not compiled for the kernel's argument types {argtys} (only for "
                 f"{list(dispatcher.overloads)}): compile it (addresses.address_of) before the "

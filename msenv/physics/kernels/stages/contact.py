@@ -60,7 +60,7 @@ import numpy as np
 from numba import int64, njit, typeof, types, uint64
 from numba.extending import overload
 
-from msenv.physics.kernels.addresses import address_of, call_at
+from msenv.physics.kernels.addresses import call_at
 
 from msenv.physics.kernels.layout import (CONTACT_BAND, CONTACT_C, CONTACT_K, CONTACT_MARGIN,
                                           CONTACT_MU, FRICTION_V, INNER, INNER_DISTINCT, JIT,
