@@ -91,7 +91,7 @@ def finish(helper: subprocess.Popen | None) -> None:
         code = helper.wait(timeout=HELPER_TIMEOUT)
     except subprocess.TimeoutExpired:
         code = "a timeout"
-    stop(helper)
+    stop(helper)  # removes its pickle (and kills it, after a timeout)
     if code != 0:
         warnings.warn(f"msenv's compile helper ended with {code}: this process compiles the "
                       f"scene's kernel itself", RuntimeWarning, stacklevel=2)

@@ -394,6 +394,8 @@ def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
     assert "chunk_semi_implicit" not in compiled, compiled  # the helper's
 
 
+@pytest.mark.skipif(__import__("importlib").util.find_spec("fcntl") is None,
+                    reason="the cache lock needs fcntl (POSIX)")
 def test_concurrent_cache_saves_keep_every_overload_apart(tmp_path):
     # Two processes saving new entries to one numba cache index at once (what the test run's
     # workers and a scene's compile helper do): every key keeps its own data file.
