@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
 
 from msenv.envs.vector_env import MassSpringVectorEnv
 from msenv.physics.simulator import real_array
@@ -50,13 +51,16 @@ class MassSpringEnv(gym.Env):
         action = real_array("action", action)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        obs, rewards, terminated, truncated, infos = self.vector.step(action[None])
-        # An ended episode is reset by the caller, not by the vector env's autoreset.
-        self.vector._autoreset[:] = False
-        info = {key: value[0] for key, value in infos.items()
-                if not key.startswith("_") and key != "is_success"}
+        vector = self.vector
+        # The vector env's step without its autoreset (an ended episode is reset by the
+        # caller) and without the masks of its info, which this one would drop.
+        rewards, terms, terminated, truncated, unstable = vector._advance(
+            action[None].astype(np.float64, copy=False))
+        obs = vector._observation()
+        info = {f"reward_{name}": value[0] for name, value in terms.items()}
+        info["sim_unstable"] = unstable[0]
         # Whether the episode succeeds if it ends here: the time limit is TimeLimit's.
-        info["is_success"] = bool(self.vector._success[0])
+        info["is_success"] = bool(vector._success[0])
         if self.render_mode == "human":
             self.render()
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), info

@@ -336,10 +336,35 @@ class MassSpringVectorEnv(VectorEnv):
         actions = real_array("actions", actions).astype(np.float64, copy=False)
         if actions.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
+        resetting = self._autoreset.copy()
+        any_resetting = resetting.any()
+        rewards, terms, terminated, truncated, unstable = self._advance(
+            actions, resetting if any_resetting else None)
+        done = terminated | truncated
+        if any_resetting:
+            self._reset_envs(np.flatnonzero(resetting))
+        self._autoreset = done.copy()  # reset in place later: not the returned mask's array
+        infos = {f"reward_{name}": value for name, value in terms.items()}
+        infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
+        # Gymnasium's masks, as SyncVectorEnv gives them: every entry holds where the env
+        # stepped, none where it was reset instead; is_success holds at episode ends.
+        stepped = ~resetting
+        for name in list(infos):
+            infos["_" + name] = stepped
+        infos["is_success"] = self._success & done
+        infos["_is_success"] = done
+        obs = self._observation()
+        return obs, rewards, terminated, truncated, infos
+
+    def _advance(self, actions: np.ndarray, resetting: np.ndarray | None = None):
+        """Step the physics and judge the step: (rewards, terms, terminated, truncated,
+        unstable), each (B,) but terms (name -> (B,)), for (B, A) float64 `actions` of the
+        action space's shape; self._success set. resetting: (B,) bool, the envs that are reset
+        instead (their terms and ends zeroed), or None for none. The vector env's step and the
+        single env's (which has no autoreset and builds its own info) share it."""
         if not np.isfinite(actions).all():
             raise ValueError("actions must be finite (no NaN or inf)")
         actions = np.minimum(np.maximum(actions, -1.0), 1.0)  # np.clip, without its overhead
-        resetting = self._autoreset.copy()
         forces = self.actuator.apply(self.sim, actions)
         self.task.before_step(self.sim)
         self.sim.step(self.substeps, forces=forces)
@@ -359,32 +384,14 @@ class MassSpringVectorEnv(VectorEnv):
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:
             truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
-        any_resetting = resetting.any()
-        if any_resetting:
-            self._success = success & ~resetting
+        if resetting is not None:
+            success = success & ~resetting
             for name in terms:
                 terms[name] = np.where(resetting, 0.0, terms[name])
             terminated &= ~resetting
             truncated &= ~resetting
-        else:
-            self._success = success
-        rewards = sum(terms.values())
-        done = terminated | truncated
-
-        if any_resetting:
-            self._reset_envs(np.flatnonzero(resetting))
-        self._autoreset = done.copy()  # reset in place later: not the returned mask's array
-        infos = {f"reward_{name}": value for name, value in terms.items()}
-        infos["sim_unstable"] = unstable & ~resetting if any_resetting else unstable
-        # Gymnasium's masks, as SyncVectorEnv gives them: every entry holds where the env
-        # stepped, none where it was reset instead; is_success holds at episode ends.
-        stepped = ~resetting
-        for name in list(infos):
-            infos["_" + name] = stepped
-        infos["is_success"] = success & done
-        infos["_is_success"] = done
-        obs = self._observation()
-        return obs, rewards, terminated, truncated, infos
+        self._success = success
+        return sum(terms.values()), terms, terminated, truncated, unstable
 
     def stiffness_from_action(self, actions: np.ndarray) -> np.ndarray:
         """(B, 3) spring constants in N/m: [-1, 1] mapped log-linearly onto stiffness_range."""

@@ -82,6 +82,8 @@ class RobotTask(Task):
         return np.zeros((self.num_envs, 0))
 
     def extras(self, sim):
+        if not self.own_extras:  # the actuation alone (a step is mostly such small calls)
+            return sim.actuation
         return np.concatenate([self.own_extras_of(sim), sim.actuation], axis=1)
 
     def start_positions(self, rng: np.random.Generator) -> np.ndarray:
