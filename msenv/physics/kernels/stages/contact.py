@@ -320,7 +320,7 @@ def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
         lz[r + b], hz[r + b] = _prism_span(q0[2], q1[2], q2[2], nz, margin, band, slack)
 
 
-@njit(**INNER)
+@njit(inline="always", **JIT)
 def face_projection(p, q0, q1, q2, frame, margin, band, kind, centre):
     """The particle's height over the triangle, the barycentric weights of its projection,
     the side it is pushed to (-1: behind a sheet's triangle, else 1), and whether it is in
@@ -410,7 +410,7 @@ def _only(touching, f):
             f[9] if touching else 0.0, f[10] if touching else 0.0, f[11] if touching else 0.0)
 
 
-@njit(**INNER)
+@njit(inline="always", **JIT)
 def edge_closest(p0, p1, q0, q1, margin):
     """The closest points of edges p0-p1 and q0-q1 (3-tuples): (s, t, c, distance, close,
     a, b, e, denominator, crossing), c being the vector from the second's closest point to the
