@@ -156,3 +156,33 @@ def test_a_kernel_calling_contact_with_other_types_than_it_was_compiled_for_does
     f = buffers[0][0].astype(np.float32)  # a call at the address with these would be wrong
     with pytest.raises(TypingError, match="add_contact is not compiled for the kernel's"):
         call(state, topology, prm, 1, 0, 1, f, buffers[6], buffers[7])
+
+
+def test_the_fold_elements_atan2_is_numpys_within_2_ulp():
+    # The fold stage's own atan2 (vectorizable, unlike libm's): every quadrant, magnitudes
+    # over 26 decades, the axes and both zeros, against numpy's; NaN gives NaN.
+    from msenv.physics.kernels.stages.dihedral import atan2
+
+    @njit
+    def evaluate(y, x, out):
+        for i in range(y.size):
+            out[i] = atan2(y[i], x[i])
+
+    rng = np.random.default_rng(0)
+    size = 200_000
+    angle = rng.uniform(-np.pi, np.pi, size)
+    scale = np.exp(rng.uniform(-30.0, 30.0, size))
+    special = np.array([0.0, -0.0, 1.0, -1.0, 1e-300, -1e-300])
+    y = np.concatenate([scale * np.sin(angle), rng.standard_normal(size) * scale,
+                        np.repeat(special, special.size)])
+    x = np.concatenate([scale * np.cos(angle), rng.standard_normal(size),
+                        np.tile(special, special.size)])
+    got = np.empty_like(y)
+    evaluate(y, x, got)
+    expected = np.arctan2(y, x)
+    ulps = np.abs(got - expected) / np.spacing(np.maximum(np.abs(expected), 1e-300))
+    assert ulps.max() <= 2.0
+    assert (np.signbit(got) == np.signbit(expected)).all()  # the signs of zero and pi too
+    nan = np.empty(2)
+    evaluate(np.array([np.nan, 1.0]), np.array([1.0, np.nan]), nan)
+    assert np.isnan(nan).all()

@@ -37,6 +37,8 @@ compiles this stage (by the type of the stiffness array: stages/optional.py).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, uint64
 
@@ -62,6 +64,43 @@ def _dot(u, w):
     return u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
 
 
+# Cephes' atan (atan.c, S. L. Moshier): a rational function of t^2 on [0, 0.66], after
+# reducing t in (0.66, 1] to (t - 1) / (t + 1) about pi / 4 (Cephes' correction for the
+# rounding of pi / 4 left out: it changed no result by more than the 2 ulp either way).
+_ATAN_P = (-8.750608600031904122785e-01, -1.615753718733365076637e+01,
+           -7.500855792314704667340e+01, -1.228866684490136173410e+02,
+           -6.485021904942025371773e+01)
+_ATAN_Q = (2.485846490142306297962e+01, 1.650270098316988542046e+02,
+           4.328810604912902668951e+02, 4.853903996359136964868e+02,
+           1.945506571482613964425e+02)
+_PI_2 = 1.57079632679489661923
+_PI_4 = 0.78539816339744830962
+
+
+@njit(inline="always", **JIT)
+def atan2(y, x):
+    """numpy's arctan2(y, x) within 2 ulp, without branches: libm's atan2 is a scalar call,
+    and four of them in each vectorized pass over a chunk's bodies kept the fold elements'
+    loop from vectorizing (this numba's llvmlite has no SVML). The same signs of zero and pi
+    as libm's; NaN (or an inf) in, NaN out."""
+    ax = abs(x)
+    ay = abs(y)
+    big = max(ax, ay)
+    t = min(ax, ay) / (big if big > 0.0 else 1.0)  # in [0, 1]; 0 for (0, 0)
+    reduced = t > 0.66
+    u = (t - 1.0) / (t + 1.0) if reduced else t
+    z = u * u
+    p = (((_ATAN_P[0] * z + _ATAN_P[1]) * z + _ATAN_P[2]) * z + _ATAN_P[3]) * z + _ATAN_P[4]
+    q = (((((z + _ATAN_Q[0]) * z + _ATAN_Q[1]) * z + _ATAN_Q[2]) * z + _ATAN_Q[3]) * z
+         + _ATAN_Q[4])
+    a = u * (z * p / q) + u  # atan(u)
+    a = (_PI_4 + a) if reduced else a  # atan(min / max) in [0, pi / 4]
+    a = (_PI_2 - a) if ay > ax else a  # atan(|y| / |x|)
+    a = (2.0 * _PI_2 - a) if math.copysign(1.0, x) < 0.0 else a  # x < 0 or x = -0
+    a += (x - x) + (y - y)  # +0, or NaN where either is (max and min would drop it)
+    return math.copysign(a, y)
+
+
 @njit(inline="always", **JIT)
 def dihedral_gradient(p1, p2, p3, p4):
     """The fold phi of four points (3-tuples) and its gradient with respect to each:
@@ -72,7 +111,7 @@ def dihedral_gradient(p1, p2, p3, p4):
     a = _cross(f, g)
     e = _cross(h, g)
     length = np.sqrt(_dot(g, g))
-    angle = np.arctan2(_dot(_cross(e, a), g) / length, _dot(a, e))
+    angle = atan2(_dot(_cross(e, a), g) / length, _dot(a, e))
     sa = length / _dot(a, a)
     se = length / _dot(e, e)
     fa = _dot(f, g) / (length * length) * sa  # (F . G) / (|A|^2 |G|)
