@@ -160,7 +160,9 @@ def test_a_kernel_calling_contact_with_other_types_than_it_was_compiled_for_does
 
 def test_the_fold_elements_atan2_is_numpys_within_2_ulp():
     # The fold stage's own atan2 (vectorizable, unlike libm's): every quadrant, magnitudes
-    # over 26 decades, the axes and both zeros, against numpy's; NaN gives NaN.
+    # over 26 decades, the axes, both zeros, subnormal and huge values, against numpy's
+    # (within 2 ulp of glibc's here; 3 allowed, as numpy may take SVML's, itself within 1
+    # ulp, on a CPU with AVX-512); NaN or an inf gives NaN.
     from msenv.physics.kernels.stages.dihedral import atan2
 
     @njit
@@ -172,7 +174,7 @@ def test_the_fold_elements_atan2_is_numpys_within_2_ulp():
     size = 200_000
     angle = rng.uniform(-np.pi, np.pi, size)
     scale = np.exp(rng.uniform(-30.0, 30.0, size))
-    special = np.array([0.0, -0.0, 1.0, -1.0, 1e-300, -1e-300])
+    special = np.array([0.0, -0.0, 1.0, -1.0, 1e-300, -1e-300, 5e-324, 1e300, -1e300])
     y = np.concatenate([scale * np.sin(angle), rng.standard_normal(size) * scale,
                         np.repeat(special, special.size)])
     x = np.concatenate([scale * np.cos(angle), rng.standard_normal(size),
@@ -181,8 +183,10 @@ def test_the_fold_elements_atan2_is_numpys_within_2_ulp():
     evaluate(y, x, got)
     expected = np.arctan2(y, x)
     ulps = np.abs(got - expected) / np.spacing(np.maximum(np.abs(expected), 1e-300))
-    assert ulps.max() <= 2.0
+    assert ulps.max() <= 3.0
     assert (np.signbit(got) == np.signbit(expected)).all()  # the signs of zero and pi too
-    nan = np.empty(2)
-    evaluate(np.array([np.nan, 1.0]), np.array([1.0, np.nan]), nan)
+    y = np.array([np.nan, 1.0, np.nan, np.inf, 1.0, -np.inf, np.inf])
+    x = np.array([1.0, np.nan, np.nan, 1.0, -np.inf, 0.0, np.inf])
+    nan = np.empty(y.size)
+    evaluate(y, x, nan)
     assert np.isnan(nan).all()

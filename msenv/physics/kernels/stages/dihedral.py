@@ -66,7 +66,8 @@ def _dot(u, w):
 
 # Cephes' atan (atan.c, S. L. Moshier): a rational function of t^2 on [0, 0.66], after
 # reducing t in (0.66, 1] to (t - 1) / (t + 1) about pi / 4 (Cephes' correction for the
-# rounding of pi / 4 left out: it changed no result by more than the 2 ulp either way).
+# rounding of pi / 4 left out: it moved about 3 % of results by 1 ulp, the largest error
+# against numpy's staying 2 ulp).
 _ATAN_P = (-8.750608600031904122785e-01, -1.615753718733365076637e+01,
            -7.500855792314704667340e+01, -1.228866684490136173410e+02,
            -6.485021904942025371773e+01)
@@ -79,10 +80,10 @@ _PI_4 = 0.78539816339744830962
 
 @njit(inline="always", **JIT)
 def atan2(y, x):
-    """numpy's arctan2(y, x) within 2 ulp, without branches: libm's atan2 is a scalar call,
-    and four of them in each vectorized pass over a chunk's bodies kept the fold elements'
-    loop from vectorizing (this numba's llvmlite has no SVML). The same signs of zero and pi
-    as libm's; NaN (or an inf) in, NaN out."""
+    """arctan2(y, x) within 2 ulp of numpy's, without branches: libm's atan2 is a scalar
+    call, made once per lane in each vectorized pass over a chunk's bodies (this numba's
+    llvmlite has no SVML, whose vector atan2 LLVM would call instead). The same signs of zero
+    and pi as libm's; NaN (or an inf) in, NaN out."""
     ax = abs(x)
     ay = abs(y)
     big = max(ax, ay)
