@@ -35,6 +35,21 @@ _CHUNK_MIN = 64
 _PARALLEL_MIN_BODIES = 256
 
 
+def _chunk_bounds(num_bodies: int, chunk: int, threads: int) -> np.ndarray:
+    """(C + 1,) int64 chunk boundaries for chunks of at most about `chunk` bodies; threaded,
+    as many chunks for each thread, of nearly equal sizes, starting at multiples of 8. prange
+    gives each thread an equal run of chunks, so with equal chunks and a short last one
+    (9 of 112 bodies and one of 16 for 1,024 jumpers) one thread stepped a fifth more bodies
+    than the other."""
+    if threads == 1:  # one after the other: the last chunk's size does not matter
+        return np.unique(np.append(np.arange(0, num_bodies, chunk), num_bodies)).astype(np.int64)
+    per_thread = -(-num_bodies // threads)
+    count = threads * -(-per_thread // chunk)
+    bounds = np.rint(np.linspace(0.0, num_bodies, count + 1) / 8.0).astype(np.int64) * 8
+    bounds[-1] = num_bodies
+    return np.unique(np.minimum(bounds, num_bodies))
+
+
 def _padded(num_bodies: int) -> int:
     """Row length of the storage for `num_bodies` bodies: past 64, a multiple of 8 plus 8."""
     return num_bodies if num_bodies < 64 else -(-num_bodies // 8) * 8 + 8
@@ -171,7 +186,7 @@ class Simulator:
         # and 8 smaller chunks beat 4 larger ones at B = 1024 (16 were no better).
         if parallel:
             chunk = min(chunk, max(8, -(-b // (8 * 8)) * 8))
-        self._chunks = np.unique(np.append(np.arange(0, b, chunk), b)).astype(np.int64)
+        self._chunks = _chunk_bounds(b, chunk, numba.get_num_threads() if parallel else 1)
         self._bounds = [(int(c0), int(c1)) for c0, c1 in zip(self._chunks[:-1], self._chunks[1:])]
         self._relative_state = (kernels.relative_state_parallel if parallel
                                 else kernels.relative_state)

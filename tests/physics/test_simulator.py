@@ -416,3 +416,23 @@ def test_concurrent_cache_saves_keep_every_overload_apart(tmp_path):
     assert len(index) == 600
     for key, name in index.items():
         assert cache._load_data(name) == key
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3, 8])
+@pytest.mark.parametrize("num_bodies", [1, 7, 256, 1000, 1024, 4097])
+def test_the_chunks_cover_every_body_once_and_share_it_out_evenly(num_bodies, threads):
+    from msenv.physics.simulator import _chunk_bounds
+
+    for chunk in (8, 64, 80, 112, 256):
+        bounds = _chunk_bounds(num_bodies, chunk, threads)
+        sizes = np.diff(bounds)
+        assert bounds[0] == 0 and bounds[-1] == num_bodies and (sizes > 0).all()
+        assert (bounds[:-1] % 8 == 0).all()  # each chunk starts on a multiple of 8
+        if threads == 1:
+            assert (sizes[:-1] == chunk).all() and sizes[-1] <= chunk
+        elif chunk >= 16 and num_bodies >= 2 * chunk * threads:
+            # prange gives each thread an equal run of chunks (threaded chunks are of 32 or
+            # more: chunks near 8 cannot both start on multiples of 8 and be equal)
+            assert sizes.size % threads == 0 and sizes.max() <= chunk + 8
+            loads = sizes.reshape(threads, -1).sum(axis=1)
+            assert loads.max() - loads.min() <= 16  # each boundary within 4 of its share's
