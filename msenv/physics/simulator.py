@@ -50,6 +50,29 @@ def _chunk_bounds(num_bodies: int, chunk: int, threads: int) -> np.ndarray:
     return np.unique(np.minimum(bounds, num_bodies))
 
 
+_PLACEMENT_STEP = 448
+"""bytes between the page offsets of successive arrays of a Simulator: 7 cache lines, so that
+64 arrays get 64 different offsets"""
+
+
+def _placed(shape: tuple, fill, dtype, slot: int) -> np.ndarray:
+    """np.full(shape, fill, dtype), its data starting slot * _PLACEMENT_STEP bytes (mod 4 KiB)
+    past a 4 KiB boundary.
+
+    The kernels stream the same rows of several arrays at once (a particle's x, v and f).
+    Arrays this large come from mmap, page-aligned, so all of a Simulator's would start at one
+    offset in a page, and a load from one array then waits on a recent store to another at the
+    same low 12 address bits (4K aliasing): the first Simulator of a process stepped much
+    slower than a later one whose arrays the heap happened to scatter."""
+    dtype = np.dtype(dtype)
+    count = int(np.prod(shape))
+    raw = np.empty(count + 4096 // dtype.itemsize, dtype)
+    start = (slot * _PLACEMENT_STEP - raw.ctypes.data) % 4096 // dtype.itemsize
+    array = raw[start:start + count].reshape(shape)
+    array.fill(fill)
+    return array
+
+
 def _padded(num_bodies: int) -> int:
     """Row length of the storage for `num_bodies` bodies: past 64, a multiple of 8 plus 8."""
     return num_bodies if num_bodies < 64 else -(-num_bodies // 8) * 8 + 8
@@ -150,9 +173,10 @@ class Simulator:
         # the same L1 cache sets). The kernels take the storage flat with P as the row
         # stride; the (.., B) views below are the bodies.
         p = self._stride = _padded(b)
+        slots = iter(range(1 << 30))  # each array its own offset in a 4 KiB page (_placed)
 
         def storage(*rows, fill=0.0, dtype=np.float64):
-            store = np.full(rows + (p,), fill, dtype=dtype)
+            store = _placed(rows + (p,), fill, dtype, next(slots))
             return store, store[..., :b]
 
         self._store_x, self._x = storage(n, 3)
@@ -177,9 +201,9 @@ class Simulator:
         self._x_view = self._x.transpose(2, 0, 1)
         self._v_view = self._v.transpose(2, 0, 1)
         self._x_view.flags.writeable = self._v_view.flags.writeable = False
-        self._work = np.zeros((kernels.NUM_WORK, n * 3 * p))
-        self._spr = np.zeros(4 * s * p)
-        self._scratch = np.zeros(kernels.NUM_SCRATCH * p)
+        self._work = _placed((kernels.NUM_WORK, n * 3 * p), 0.0, np.float64, next(slots))
+        self._spr = _placed((4 * s * p,), 0.0, np.float64, next(slots))
+        self._scratch = _placed((kernels.NUM_SCRATCH * p,), 0.0, np.float64, next(slots))
         chunk = max(_CHUNK_MIN, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
@@ -228,7 +252,8 @@ class Simulator:
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
                                    len(self._nodes))
-        boxes = np.zeros(sum(rows) * p) if count > 1 else np.zeros((0, 0))
+        boxes = (_placed((sum(rows) * p,), 0.0, np.float64, next(slots)) if count > 1
+                 else np.zeros((0, 0)))
         # The addresses of the compiled contact stage, a scene's, set by its first step.
         self._contact_function = np.zeros(NUM_FUNCTIONS, dtype=np.uint64)
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),

@@ -436,3 +436,24 @@ def test_the_chunks_cover_every_body_once_and_share_it_out_evenly(num_bodies, th
             assert sizes.size % threads == 0 and sizes.max() <= chunk + 8
             loads = sizes.reshape(threads, -1).sum(axis=1)
             assert loads.max() - loads.min() <= 16  # each boundary within 4 of its share's
+
+
+def test_a_simulators_arrays_start_at_different_offsets_in_a_page():
+    # The kernels stream a particle's rows of x, v, ext and f together: arrays that start at
+    # one offset in a 4 KiB page (as page-aligned large allocations do) alias each other's
+    # loads and stores. Every Simulator's, the first of a process too, lie apart.
+    scene = Body.combine(Body.cube(), Body.cube().translated((3.0, 0.0, 0.0)))
+    for body, num_envs in ((scene, 1), (Body.cube(), 1024)):
+        sim = Simulator(body, num_envs=num_envs)
+        arrays = [sim._store_x, sim._store_v, sim._store_ext, sim._store_mass,
+                  sim._store_inv_mass, sim._store_k, sim._store_contact, sim._store_time,
+                  sim._work, sim._spr, sim._scratch]
+        if body is scene:
+            arrays.append(sim._kernel_args[4][6])  # the contact stage's buffer
+        offsets = [a.ctypes.data % 4096 for a in arrays]
+        assert len(set(offsets)) == len(offsets)
+        assert all(offset % 64 == 0 for offset in offsets)  # on cache lines
+        assert all(a.flags.c_contiguous and a.flags.writeable for a in arrays)
+        x = sim.x.copy()
+        sim.step(5)
+        assert np.isfinite(sim.x).all() and not np.array_equal(sim.x, x)
