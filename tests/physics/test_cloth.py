@@ -8,7 +8,8 @@ import pytest
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator
 from msenv.physics.kernels.layout import SPILL_MIN_BODIES
 from msenv.physics.kernels.stages.contact import SHEET, face_projection
-from tests.physics.conftest import assert_batch_equals_runs_alone
+from tests.physics.conftest import (assert_batch_equals_runs_alone,
+                                   assert_force_is_minus_the_energy_gradient)
 from tests.physics.test_collisions import inside_other_cells, momenta
 
 NO_FLOOR = dict(floor_stiffness=0.0, floor_damping=0.0)
@@ -67,6 +68,31 @@ def test_a_cloth_strip_clamped_at_one_edge_bends_like_a_rod_of_its_bending_per_w
     expected = mu * 9.81 * (length - hx / 2) ** 4 / (8 * ei)
     assert sag.mean() == pytest.approx(expected, rel=0.03)
     assert np.ptp(sag) < 1e-3 * sag.mean()  # cylindrical: a plate of Poisson ratio 0
+
+
+@pytest.mark.parametrize("fold_degrees", [30.0, 120.0, 170.0])
+def test_a_folded_cloths_bending_force_is_minus_the_gradient_of_its_energy(fold_degrees):
+    """Two cells folded about their shared grid line, past a right angle too (where the fold
+    stage's arctangent takes its x < 0 branch): one semi-implicit step from rest with only
+    bending acting gives v = dt f / m, f minus the gradient of the dihedral energy."""
+    cloth = Body.cloth(1.0, 0.5, 2, 1, bending_stiffness=0.1)
+    x = cloth.positions.copy()
+    angle = np.radians(fold_degrees)
+    beyond = x[:, 0] > 0.5 + 1e-9  # the second cell's far edge, rotated about x = 0.5
+    lever = x[beyond, 0] - 0.5
+    x[beyond, 0] = 0.5 + lever * np.cos(angle)
+    x[beyond, 1] = x[beyond, 1] + lever * np.sin(angle)
+    x += 0.01 * np.random.default_rng(2).standard_normal(x.shape)
+    params = PhysicsParams(mass=1.0, k_regular=0.0, k_face=0.0, k_diagonal=0.0, gravity=0.0,
+                           drag=0.0, damping=0.0, floor_stiffness=0.0, floor_damping=0.0,
+                           dt=1e-7)
+    sim = Simulator(cloth, params)
+    sim.x = x[None]
+    folds = np.abs(sim.dihedral_angles()[0])
+    assert folds.max() > np.radians(fold_degrees) - 0.1
+    sim.step(1)
+    force = sim.v[0] / (params.dt / cloth.particle_masses[:, None])
+    assert_force_is_minus_the_energy_gradient(sim, x, force, sim.dihedral_energy)
 
 
 def test_cloth_bending_energy_is_the_plates_under_uniform_curvature():
