@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numba
 import numpy as np
 
@@ -173,11 +175,14 @@ class Simulator:
         # the same L1 cache sets). The kernels take the storage flat with P as the row
         # stride; the (.., B) views below are the bodies.
         p = self._stride = _padded(b)
-        slots = iter(range(1 << 30))  # each array its own offset in a 4 KiB page (_placed)
+        slots = itertools.count()  # each array its own offset in a 4 KiB page (_placed)
 
         def storage(*rows, fill=0.0, dtype=np.float64):
             store = _placed(rows + (p,), fill, dtype, next(slots))
             return store, store[..., :b]
+
+        def zeros(*shape):
+            return _placed(shape, 0.0, np.float64, next(slots))
 
         self._store_x, self._x = storage(n, 3)
         self._store_v, self._v = storage(n, 3)
@@ -201,9 +206,9 @@ class Simulator:
         self._x_view = self._x.transpose(2, 0, 1)
         self._v_view = self._v.transpose(2, 0, 1)
         self._x_view.flags.writeable = self._v_view.flags.writeable = False
-        self._work = _placed((kernels.NUM_WORK, n * 3 * p), 0.0, np.float64, next(slots))
-        self._spr = _placed((4 * s * p,), 0.0, np.float64, next(slots))
-        self._scratch = _placed((kernels.NUM_SCRATCH * p,), 0.0, np.float64, next(slots))
+        self._work = zeros(kernels.NUM_WORK, n * 3 * p)
+        self._spr = zeros(4 * s * p)
+        self._scratch = zeros(kernels.NUM_SCRATCH * p)
         chunk = max(_CHUNK_MIN, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
@@ -252,8 +257,7 @@ class Simulator:
         # its kernels leave the contact stage out (kernels/stages/contact.py: contact_stage).
         rows = contact_buffer_rows(count, len(self._triangles), len(self._edges),
                                    len(self._nodes))
-        boxes = (_placed((sum(rows) * p,), 0.0, np.float64, next(slots)) if count > 1
-                 else np.zeros((0, 0)))
+        boxes = zeros(sum(rows) * p) if count > 1 else np.zeros((0, 0))
         # The addresses of the compiled contact stage, a scene's, set by its first step.
         self._contact_function = np.zeros(NUM_FUNCTIONS, dtype=np.uint64)
         buffers = (self._work, self._spr, self._scratch, self._store_contact.reshape(-1),
