@@ -137,7 +137,7 @@ def test_the_contact_stage_calls_its_walks_compiled_on_their_own():
     copy = njit(**options)(contact.add_contact.py_func)
     copy.compile(signature)
     defined = re.findall(r'^define [^@]*@"?([^"(]+)', copy.inspect_llvm(signature), re.MULTILINE)
-    assert any("_prism_box" in name for name in defined)  # its small callees are linked in
+    assert any("_prism_boxes" in name for name in defined)  # its small callees are linked in
     assert not any("walk" in name or "_face_forces" in name or "_edge_forces" in name
                    for name in defined)
 

@@ -208,7 +208,7 @@ def _boxes_apart(boxes, first, second, nb, b0, m, margin):
 
 @njit(**INNER_DISTINCT)
 def _widen(boxes, box, nb, b0, m, reach):
-    """Box `box` (a component's particles') widened by `reach` (margin, with _prism_box's
+    """Box `box` (a component's particles') widened by `reach` (margin, with _prism_boxes'
     slack) and twice TOLERANCE times its largest extent (a triangle's corners reach
     TOLERANCE (2 q_i - q_j - q_k) past it): all that its faces' prisms can push outwards and
     its edges can touch, unless a face is turned so far (a body crushed inside out) that the
@@ -284,7 +284,7 @@ def triangle_frame(q0, q1, q2):
 
 @njit(inline="always", **JIT)
 def _prism_span(c0, c1, c2, normal, margin, band, slack):
-    """(low, high) along one axis of _prism_box's box: corners c_i, normal component."""
+    """(low, high) along one axis of _prism_boxes' box: corners c_i, normal component."""
     w0 = c0 + TOLERANCE * (2.0 * c0 - c1 - c2)
     w1 = c1 + TOLERANCE * (2.0 * c1 - c0 - c2)
     w2 = c2 + TOLERANCE * (2.0 * c2 - c0 - c1)
@@ -294,30 +294,48 @@ def _prism_span(c0, c1, c2, normal, margin, band, slack):
 
 
 @njit(**INNER_DISTINCT)
-def _prism_box(x, triangle, boxes, box, frames, frame, nb, b0, m, margin, band):
-    """Triangle frame `frame` = its triangle_frame, and box `box` the bounding box of the
-    points that face_projection can find in contact with it: the prism over the triangle
-    widened by TOLERANCE (corners q_i + TOLERANCE (2 q_i - q_j - q_k)), from `band` inside to
-    `margin` outside along its normal. Tight, unlike the corners' box padded all round: a
-    side face's prism leaves out the particles resting on the top face."""
+def _prism_boxes(x, triangles, first, last, boxes, base, frames, nb, b0, m, margin, band):
+    """For each triangle t in first..last: its frame (row t of the frames) = triangle_frame,
+    and box base + t the bounding box of the points that face_projection can find in contact
+    with it: the prism over the triangle widened by TOLERANCE (corners q_i + TOLERANCE
+    (2 q_i - q_j - q_k)), from `band` inside (`margin` behind a sheet's) to `margin` outside
+    along its normal. Tight, unlike the corners' box padded all round: a side face's prism
+    leaves out the particles resting on the top face. (One call for a component's triangles,
+    not one each: in a single env, a call costs more than the box.)"""
     n1, n2 = uint64(nb), uint64(2 * nb)
-    r0 = row(3 * triangle[0], nb, b0)
-    r1 = row(3 * triangle[1], nb, b0)
-    r2 = row(3 * triangle[2], nb, b0)
-    fr, r = row(frame, nb, b0), row(box, nb, b0)
     fx, fy, fz, fa = frames[NORMAL_X], frames[NORMAL_Y], frames[NORMAL_Z], frames[INVERSE_AREA]
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     slack = 1e-3 * margin  # rounding: the box must hold every point the exact test accepts
-    for b in range(m):
-        q0 = (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b])
-        q1 = (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b])
-        q2 = (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b])
-        nx, ny, nz, inv = triangle_frame(q0, q1, q2)
-        fx[fr + b], fy[fr + b], fz[fr + b], fa[fr + b] = nx, ny, nz, inv
-        lx[r + b], hx[r + b] = _prism_span(q0[0], q1[0], q2[0], nx, margin, band, slack)
-        ly[r + b], hy[r + b] = _prism_span(q0[1], q1[1], q2[1], ny, margin, band, slack)
-        lz[r + b], hz[r + b] = _prism_span(q0[2], q1[2], q2[2], nz, margin, band, slack)
+    for t in range(first, last):
+        reach = margin if triangles[t, 3] >= SHEET else band  # behind the face
+        r0 = row(3 * triangles[t, 0], nb, b0)
+        r1 = row(3 * triangles[t, 1], nb, b0)
+        r2 = row(3 * triangles[t, 2], nb, b0)
+        fr, r = row(t, nb, b0), row(base + t, nb, b0)
+        for b in range(m):
+            q0 = (x[r0 + b], x[r0 + n1 + b], x[r0 + n2 + b])
+            q1 = (x[r1 + b], x[r1 + n1 + b], x[r1 + n2 + b])
+            q2 = (x[r2 + b], x[r2 + n1 + b], x[r2 + n2 + b])
+            nx, ny, nz, inv = triangle_frame(q0, q1, q2)
+            fx[fr + b], fy[fr + b], fz[fr + b], fa[fr + b] = nx, ny, nz, inv
+            lx[r + b], hx[r + b] = _prism_span(q0[0], q1[0], q2[0], nx, margin, reach, slack)
+            ly[r + b], hy[r + b] = _prism_span(q0[1], q1[1], q2[1], ny, margin, reach, slack)
+            lz[r + b], hz[r + b] = _prism_span(q0[2], q1[2], q2[2], nz, margin, reach, slack)
+
+
+@njit(**INNER_DISTINCT)
+def _edge_boxes(x, edges, first, last, boxes, edge_box, nb, b0, m):
+    """Box edge_box + e = the bounding box of edge e's two ends, for e in first..last (one
+    call for a component's edges, as _prism_boxes)."""
+    for axis in range(3):
+        low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
+        for e in range(first, last):
+            r = row(edge_box + e, nb, b0)
+            s0, s1 = row(3 * edges[e, 0] + axis, nb, b0), row(3 * edges[e, 1] + axis, nb, b0)
+            for b in range(m):
+                low[r + b] = min(x[s0 + b], x[s1 + b])
+                high[r + b] = max(x[s0 + b], x[s1 + b])
 
 
 @njit(inline="always", **JIT)
@@ -681,12 +699,9 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
             near |= (a != c) and not _boxes_apart(boxes, a, c, nb, b0, m, 0.0)
         if not near:
             continue
-        for t in range(triangle_start[c], triangle_start[c + 1]):
-            reach = margin if triangles[t, 3] >= SHEET else band  # behind the face
-            _prism_box(x, triangles[t], boxes, base + t, frames, t, nb, b0, m, margin, reach)
-        for e in range(edge_start[c], edge_start[c + 1]):
-            # int64: numba would compile one more _bounds for the literals 0 and 2
-            _bounds(x, edges[e], int64(0), int64(2), nb, b0, m, boxes, edge_box + e)
+        _prism_boxes(x, triangles, triangle_start[c], triangle_start[c + 1], boxes, base,
+                     frames, nb, b0, m, margin, band)
+        _edge_boxes(x, edges, edge_start[c], edge_start[c + 1], boxes, edge_box, nb, b0, m)
         _refit(nodes, node_start[0, c], node_start[0, c + 1], node_box, base, boxes, nb, b0, m)
         _refit(nodes, node_start[1, c], node_start[1, c + 1], node_box, edge_box, boxes, nb,
                b0, m)
