@@ -192,6 +192,48 @@ def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
 
 
 @njit(**INNER_DISTINCT)
+def _inside_mask(boxes, first, last, px, py, pz, nb, b0, m, x):
+    """Bit i - first set for each box i in first..last (at most 64) that the point (rows px,
+    py, pz of x) lies inside in some env: _inside_count's test for a leaf's boxes in one call
+    (in a single env, a call costs more than the test)."""
+    mask = uint64(0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for i in range(first, last):
+        r = row(i, nb, b0)
+        count = 0
+        for b in range(m):
+            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
+                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
+                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
+            count += 1 if inside else 0
+        if count > 0:
+            mask |= uint64(1) << uint64(i - first)
+    return mask
+
+
+@njit(**INNER_DISTINCT)
+def _near_mask(boxes, box, first, last, nb, b0, m, margin):
+    """Bit i - first set for each box i in first..last (at most 64) that comes within margin
+    of box `box` in some env: not _boxes_apart, for a leaf's boxes in one call."""
+    mask = uint64(0)
+    r = row(box, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for i in range(first, last):
+        s = row(i, nb, b0)
+        touching = 0
+        for b in range(m):
+            overlap = ((lx[r + b] <= hx[s + b] + margin) & (lx[s + b] <= hx[r + b] + margin)
+                       & (ly[r + b] <= hy[s + b] + margin) & (ly[s + b] <= hy[r + b] + margin)
+                       & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
+            touching += 1 if overlap else 0
+        if touching > 0:
+            mask |= uint64(1) << uint64(i - first)
+    return mask
+
+
+@njit(**INNER_DISTINCT)
 def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
     touching = 0
@@ -230,10 +272,11 @@ def _widen(boxes, box, nb, b0, m, reach):
         hz[r + b] += pad
 
 
-@njit(**INNER_DISTINCT)
+@njit(inline="always", **JIT)
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
     """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
-    int64 argument, not a literal bool, of which numba would compile one copy for each)."""
+    int64 argument, not a literal bool, of which numba would compile one copy for each).
+    Inlined into _refit: a call per tree node cost a single env more than its box."""
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     r = row(box, nb, b0)
@@ -253,7 +296,7 @@ def _box_union(boxes, box, first, last, nb, b0, m, keep):
                 hz[r + b] = max(hz[r + b], hz[s + b])
 
 
-@njit(**INNER)
+@njit(**INNER_DISTINCT)
 def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
     """The boxes of a component's tree nodes, children before parents: a leaf's the union of
     its items' boxes (rows item_box + i), an inner node's the union of its two children's."""
@@ -617,8 +660,10 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                     py, pz = px + uint64(nb), px + uint64(2 * nb)
                     if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
                         continue
+                    hits = _inside_mask(boxes, base + nodes[i, 0], base + nodes[i, 1], px, py,
+                                        pz, nb, b0, m, x)
                     for t in range(nodes[i, 0], nodes[i, 1]):
-                        if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                        if (hits >> uint64(t - nodes[i, 0])) & uint64(1) == 0:
                             continue
                         kind = triangles[t, 3]
                         r0 = row(3 * triangles[t, 0], nb, b0)
@@ -655,8 +700,10 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                     if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
                         continue
                     rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
+                    near = _near_mask(boxes, edge_box + e, edge_box + nodes[i, 0],
+                                      edge_box + nodes[i, 1], nb, b0, m, margin)
                     for g in range(nodes[i, 0], nodes[i, 1]):
-                        if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
+                        if (near >> uint64(g - nodes[i, 0])) & uint64(1) == 0:
                             continue
                         rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
                         if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
