@@ -43,7 +43,8 @@ def health_sums(state, topology, nb, b0, b1, scratch):
             rc = rx + uint64(c * nb)
             for b in range(m):
                 scratch[health + b] += x[rc + b] + v[rc + b]
-                scratch[fastest + b] = max(scratch[fastest + b], free_i * abs(v[rc + b]))
+                # + 0.0: an unconditional store, see layout.py
+                scratch[fastest + b] = max(scratch[fastest + b], free_i * abs(v[rc + b])) + 0.0
 
 
 @njit(inline="always", **JIT)  # every substep: a call costs more than it does

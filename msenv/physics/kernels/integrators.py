@@ -142,8 +142,9 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
             total = scratch[health + b] + (px + qx)
             total += py + qy
             scratch[health + b] = total + (pz + qz)
+            # + 0.0: an unconditional store, see layout.py
             scratch[fastest + b] = max(scratch[fastest + b], free_i * abs(qx),
-                                       free_i * abs(qy), free_i * abs(qz))
+                                       free_i * abs(qy), free_i * abs(qz)) + 0.0
             f[rx + b] = base_force(ext[rx + b], qx, drag, 0.0)
             f[ry + b] = base_force(ext[ry + b], qy, drag, weight)
             f[rz + b] = base_force(ext[rz + b], qz, drag, 0.0)
@@ -411,7 +412,8 @@ def _end_substep(state, bodies, topology, prm, buffers, b0, b1):
     normal = row(C_NORMAL, nb, b0)
     peak = row(C_PEAK, nb, b0)
     for b in range(m):
-        contact[peak + b] = max(contact[peak + b], contact[normal + b])
+        # + 0.0: an unconditional store, see layout.py
+        contact[peak + b] = max(contact[peak + b], contact[normal + b]) + 0.0
     if freeze_failing(state, nb, b0, b1, work, scratch, unstable, prm[MAX_STRETCH],
                       prm[MAX_SPEED]):
         # The frozen bodies' coming base force, from their restored state.

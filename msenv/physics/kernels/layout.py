@@ -115,6 +115,12 @@ INNER_DISTINCT = dict(DISTINCT, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 COUNTED_DISTINCT = dict(COUNTED, pipeline_class=DistinctArrays)
 
 
+# Running maxima and minima kept in an array (a body's fastest particle, its largest stretch,
+# a box's bounds) are written `a[i] = max(a[i], y) + 0.0`. Without the + 0.0, LLVM sees that
+# the store keeps a[i] where y is smaller and vectorizes it as a masked store, which AMD's
+# cores run many times slower than a plain one; + 0.0 only turns -0.0 into 0.0, which
+# compares the same.
+
 # A declared signature: called with constants (row(S_STEP, ...)) numba would otherwise compile
 # one specialization per literal value.
 @njit(uint64(int64, int64, int64), **JIT)

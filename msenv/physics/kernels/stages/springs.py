@@ -79,7 +79,8 @@ def apply_springs(x, v, f, stretch_row, scratch, springs, types, first, last, k,
                 v[ix + b] - v[jx + b], v[iy + b] - v[jy + b], v[iz + b] - v[jz + b],
                 k[kt + b], rest[lr], inv_rest[lr], kd, beta)
             add_pair(f, (ix, iy, iz, jx, jy, jz), b, fx, fy, fz)
-            scratch[stretch_row + b] = max(scratch[stretch_row + b], ratio)
+            # + 0.0: an unconditional store, see layout.py
+            scratch[stretch_row + b] = max(scratch[stretch_row + b], ratio) + 0.0
 
 
 @njit(inline="always", **JIT)  # called every substep: see integrators
