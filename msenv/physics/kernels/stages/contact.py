@@ -172,8 +172,8 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
         for k in range(first + 1, last):
             s = row(3 * members[k] + axis, nb, b0)
             for b in range(m):
-                low[r + b] = min(low[r + b], x[s + b])
-                high[r + b] = max(high[r + b], x[s + b])
+                low[r + b] = min(low[r + b], x[s + b]) + 0.0  # see layout.py
+                high[r + b] = max(high[r + b], x[s + b]) + 0.0
 
 
 @njit(**INNER_DISTINCT)
@@ -273,27 +273,59 @@ def _widen(boxes, box, nb, b0, m, reach):
 
 
 @njit(inline="always", **JIT)
+def _row_min(dst, src, m):
+    """dst[b] = min(dst[b], src[b]) for b < m, dst and src two rows of one array, sliced: so
+    sliced, LLVM can check that they do not overlap and vectorize the loop (indexed by row
+    offsets it cannot, and ran it scalar). + 0.0: an unconditional store, see layout.py."""
+    for b in range(m):
+        dst[b] = min(dst[b], src[b]) + 0.0
+
+
+@njit(inline="always", **JIT)
+def _row_max(dst, src, m):
+    """dst[b] = max(dst[b], src[b]), as _row_min."""
+    for b in range(m):
+        dst[b] = max(dst[b], src[b]) + 0.0
+
+
+@njit(inline="always", **JIT)
+def _row_copy(dst, src, m):
+    """dst[b] = src[b], as _row_min."""
+    for b in range(m):
+        dst[b] = src[b]
+
+
+@njit(inline="always", **JIT)
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
     """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
     int64 argument, not a literal bool, of which numba would compile one copy for each).
     Inlined into _refit: a call per tree node cost a single env more than its box."""
+    r = row(box, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    r = row(box, nb, b0)
     for k in range(first, last):
         s = row(k, nb, b0)
-        if k == first and keep == 0:
+        if m < 8:  # a few envs: one scalar loop costs less than six loops' set-up
             for b in range(m):
-                lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
-                hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
-        else:
-            for b in range(m):
-                lx[r + b] = min(lx[r + b], lx[s + b])
-                ly[r + b] = min(ly[r + b], ly[s + b])
-                lz[r + b] = min(lz[r + b], lz[s + b])
-                hx[r + b] = max(hx[r + b], hx[s + b])
-                hy[r + b] = max(hy[r + b], hy[s + b])
-                hz[r + b] = max(hz[r + b], hz[s + b])
+                if k == first and keep == 0:
+                    lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
+                    hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
+                else:
+                    lx[r + b] = min(lx[r + b], lx[s + b]) + 0.0
+                    ly[r + b] = min(ly[r + b], ly[s + b]) + 0.0
+                    lz[r + b] = min(lz[r + b], lz[s + b]) + 0.0
+                    hx[r + b] = max(hx[r + b], hx[s + b]) + 0.0
+                    hy[r + b] = max(hy[r + b], hy[s + b]) + 0.0
+                    hz[r + b] = max(hz[r + b], hz[s + b]) + 0.0
+            continue
+        for axis in range(6):  # a box's six arrays (LOW_X..HIGH_Z), one loop each
+            a = boxes[axis]
+            if k == first and keep == 0:
+                _row_copy(a[r:r + m], a[s:s + m], m)
+            elif axis < 3:
+                _row_min(a[r:r + m], a[s:s + m], m)
+            else:
+                _row_max(a[r:r + m], a[s:s + m], m)
 
 
 @njit(**INNER_DISTINCT)
