@@ -192,48 +192,6 @@ def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
 
 
 @njit(**INNER_DISTINCT)
-def _inside_mask(boxes, first, last, px, py, pz, nb, b0, m, x):
-    """Bit i - first set for each box i in first..last (at most 64) that the point (rows px,
-    py, pz of x) lies inside in some env: _inside_count's test for a leaf's boxes in one call
-    (in a single env, a call costs more than the test)."""
-    mask = uint64(0)
-    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    for i in range(first, last):
-        r = row(i, nb, b0)
-        count = 0
-        for b in range(m):
-            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
-                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
-                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
-            count += 1 if inside else 0
-        if count > 0:
-            mask |= uint64(1) << uint64(i - first)
-    return mask
-
-
-@njit(**INNER_DISTINCT)
-def _near_mask(boxes, box, first, last, nb, b0, m, margin):
-    """Bit i - first set for each box i in first..last (at most 64) that comes within margin
-    of box `box` in some env: not _boxes_apart, for a leaf's boxes in one call."""
-    mask = uint64(0)
-    r = row(box, nb, b0)
-    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    for i in range(first, last):
-        s = row(i, nb, b0)
-        touching = 0
-        for b in range(m):
-            overlap = ((lx[r + b] <= hx[s + b] + margin) & (lx[s + b] <= hx[r + b] + margin)
-                       & (ly[r + b] <= hy[s + b] + margin) & (ly[s + b] <= hy[r + b] + margin)
-                       & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
-            touching += 1 if overlap else 0
-        if touching > 0:
-            mask |= uint64(1) << uint64(i - first)
-    return mask
-
-
-@njit(**INNER_DISTINCT)
 def _boxes_apart(boxes, first, second, nb, b0, m, margin):
     """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
     touching = 0
@@ -295,11 +253,12 @@ def _row_copy(dst, src, m):
         dst[b] = src[b]
 
 
-@njit(inline="always", **JIT)
+@njit(**INNER_DISTINCT)
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
     """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
     int64 argument, not a literal bool, of which numba would compile one copy for each).
-    Inlined into _refit: a call per tree node cost a single env more than its box."""
+    A call of its own (inlined at _refit's three calls, its loops made the first step of a
+    scene compile for seconds longer)."""
     r = row(box, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
@@ -692,10 +651,8 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                     py, pz = px + uint64(nb), px + uint64(2 * nb)
                     if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
                         continue
-                    hits = _inside_mask(boxes, base + nodes[i, 0], base + nodes[i, 1], px, py,
-                                        pz, nb, b0, m, x)
                     for t in range(nodes[i, 0], nodes[i, 1]):
-                        if (hits >> uint64(t - nodes[i, 0])) & uint64(1) == 0:
+                        if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
                             continue
                         kind = triangles[t, 3]
                         r0 = row(3 * triangles[t, 0], nb, b0)
@@ -732,10 +689,8 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                     if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
                         continue
                     rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
-                    near = _near_mask(boxes, edge_box + e, edge_box + nodes[i, 0],
-                                      edge_box + nodes[i, 1], nb, b0, m, margin)
                     for g in range(nodes[i, 0], nodes[i, 1]):
-                        if (near >> uint64(g - nodes[i, 0])) & uint64(1) == 0:
+                        if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
                             continue
                         rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
                         if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
