@@ -142,9 +142,8 @@ def _explicit_substep(state, bodies, topology, prm, b0, b1, buffers, explicit_eu
             total = scratch[health + b] + (px + qx)
             total += py + qy
             scratch[health + b] = total + (pz + qz)
-            # + 0.0: an unconditional store, see layout.py
             scratch[fastest + b] = max(scratch[fastest + b], free_i * abs(qx),
-                                       free_i * abs(qy), free_i * abs(qz)) + 0.0
+                                       free_i * abs(qy), free_i * abs(qz))
             f[rx + b] = base_force(ext[rx + b], qx, drag, 0.0)
             f[ry + b] = base_force(ext[ry + b], qy, drag, weight)
             f[rz + b] = base_force(ext[rz + b], qz, drag, 0.0)

@@ -257,25 +257,26 @@ def _row_copy(dst, src, m):
 def _box_union(boxes, box, first, last, nb, b0, m, keep):
     """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
     int64 argument, not a literal bool, of which numba would compile one copy for each).
-    A call of its own (inlined at _refit's three calls, its loops made the first step of a
-    scene compile for seconds longer)."""
+    A call of its own: inlined at _refit's three calls, its loops would compile three times.
+    Below 8 envs one scalar loop over the six arrays, whose set-up costs less than six
+    vector loops' (a single env's contact scenes step faster so)."""
     r = row(box, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for k in range(first, last):
         s = row(k, nb, b0)
-        if m < 8:  # a few envs: one scalar loop costs less than six loops' set-up
+        if m < 8:
             for b in range(m):
                 if k == first and keep == 0:
                     lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
                     hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
                 else:
-                    lx[r + b] = min(lx[r + b], lx[s + b]) + 0.0
-                    ly[r + b] = min(ly[r + b], ly[s + b]) + 0.0
-                    lz[r + b] = min(lz[r + b], lz[s + b]) + 0.0
-                    hx[r + b] = max(hx[r + b], hx[s + b]) + 0.0
-                    hy[r + b] = max(hy[r + b], hy[s + b]) + 0.0
-                    hz[r + b] = max(hz[r + b], hz[s + b]) + 0.0
+                    lx[r + b] = min(lx[r + b], lx[s + b])
+                    ly[r + b] = min(ly[r + b], ly[s + b])
+                    lz[r + b] = min(lz[r + b], lz[s + b])
+                    hx[r + b] = max(hx[r + b], hx[s + b])
+                    hy[r + b] = max(hy[r + b], hy[s + b])
+                    hz[r + b] = max(hz[r + b], hz[s + b])
             continue
         for axis in range(6):  # a box's six arrays (LOW_X..HIGH_Z), one loop each
             a = boxes[axis]
@@ -287,7 +288,7 @@ def _box_union(boxes, box, first, last, nb, b0, m, keep):
                 _row_max(a[r:r + m], a[s:s + m], m)
 
 
-@njit(**INNER_DISTINCT)
+@njit(**INNER)
 def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
     """The boxes of a component's tree nodes, children before parents: a leaf's the union of
     its items' boxes (rows item_box + i), an inner node's the union of its two children's."""
