@@ -189,9 +189,11 @@ def test_components_far_apart_move_as_if_alone(integrator):
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_a_batch_of_colliding_scenes_equals_separate_runs(integrator):
+    # 9 envs: the batch's contact boxes take the vector loops (8 envs or more), the single
+    # runs' the scalar ones, which must agree bit for bit.
     rng = np.random.default_rng(4)
     params = PhysicsParams(integrator=integrator)
-    b = 5
+    b = 9
     offsets = rng.uniform(-0.3, 0.3, b)
     start = np.repeat(stack().x, b, axis=0)
     start[:, 8:, 0] += offsets[:, None]

@@ -3,9 +3,10 @@
 import re
 
 import numpy as np
+import pytest
 from numba import njit
 
-from msenv.physics import kernels
+from msenv.physics import INTEGRATORS, kernels
 from msenv.physics.kernels import DistinctArrays as _DistinctArrays
 from msenv.physics.kernels import integrators
 from msenv.physics.kernels.stages import base, contact, floor, springs
@@ -109,6 +110,32 @@ def test_the_stepping_kernels_count_no_references():
     assert "NRT_incref" in _fresh_llvm(chunk, args, _nrt=True)  # what the option prevents
 
 
+def _fresh_asm(dispatcher, args) -> str:
+    """The assembly of `dispatcher` compiled anew (as _fresh_llvm) for `args`."""
+    options = {**dispatcher.targetoptions, "cache": False}
+    options.pop("nopython", None)
+    copy = njit(**options)(dispatcher.py_func)
+    copy(*args)
+    return "\n".join(copy.inspect_asm().values())
+
+
+# AT&T syntax: a masked store's memory operand comes last (a masked load's first).
+_MASKED_STORE = re.compile(r"vmaskmovp[sd]\s+%[xy]mm\d+,\s*%[xy]mm\d+,\s*[^%\s]")
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_the_stepping_kernels_store_their_running_maxima_unmasked(integrator):
+    # `a[i] = max(a[i], y)` vectorized as a masked store (vmaskmov), many times slower than a
+    # plain store on AMD's cores; the kernels write max(a[i], y) + 0.0 (layout.py).
+    from msenv.physics import Body, PhysicsParams, Simulator
+
+    sim = Simulator(Body.cube(), PhysicsParams(integrator=integrator), num_envs=16)
+    asm = _fresh_asm(kernels.SCHEMES[integrator][0], (*sim._kernel_args, 16, 0, 16))
+    if "ymm" not in asm:
+        pytest.skip("no 256-bit vectors on this CPU: nothing is vectorized to mask")
+    assert not _MASKED_STORE.findall(asm)
+
+
 def _stacked_cubes():
     from msenv.physics import Body, Simulator
 
@@ -128,18 +155,35 @@ def test_a_scene_kernel_calls_the_contact_stage_compiled_on_its_own():
     assert not any("add_contact" in name or "face_walk" in name for name in defined)
 
 
-def test_the_contact_stage_calls_its_walks_compiled_on_their_own():
-    # Linked in, the walks' code (most of contact's) was optimized once more in add_contact.
+def _fresh_add_contact():
+    """add_contact compiled anew for a scene's types, and that signature."""
     _stacked_cubes()
     signature = next(iter(contact.add_contact.overloads))
     options = {**contact.add_contact.targetoptions, "cache": False}
     options.pop("nopython", None)
     copy = njit(**options)(contact.add_contact.py_func)
     copy.compile(signature)
+    return copy, signature
+
+
+def test_the_contact_stage_calls_its_walks_compiled_on_their_own():
+    # Linked in, the walks' code (most of contact's) was optimized once more in add_contact.
+    copy, signature = _fresh_add_contact()
     defined = re.findall(r'^define [^@]*@"?([^"(]+)', copy.inspect_llvm(signature), re.MULTILINE)
     assert any("_prism_boxes" in name for name in defined)  # its small callees are linked in
     assert not any("walk" in name or "_face_forces" in name or "_edge_forces" in name
                    for name in defined)
+
+
+def test_the_contact_stages_box_bounds_and_unions_are_stored_unmasked():
+    # Its boxes' running minima and maxima (_bounds, _box_union, in add_contact's module), as
+    # the stepping kernels' maxima.
+    copy, signature = _fresh_add_contact()
+    asm = copy.inspect_asm(signature)
+    if "ymm" not in asm:
+        pytest.skip("no 256-bit vectors on this CPU: nothing is vectorized to mask")
+    assert "vminpd" in asm  # the unions are vectorized
+    assert not _MASKED_STORE.findall(asm)
 
 
 def test_a_kernel_calling_contact_with_other_types_than_it_was_compiled_for_does_not_compile():
