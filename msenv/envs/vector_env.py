@@ -80,6 +80,32 @@ def _observation_tail(stiffness, extras, low, high, out, column):
             out[b, column + 3 + e] = min(max(extras[b, e], low[3 + e]), high[3 + e])
 
 
+@njit(cache=True, error_model="numpy")
+def _judge(centroid, unstable, arena, task_terminated, task_success, elapsed, max_steps,
+           terms, ends):
+    """The env's own judgement of a step, for each env b: elapsed[b] += 1; terms[0, b], [1, b]
+    the unstable and escaped penalties (an env escapes when its centroid (3, B) leaves the
+    arena along an axis; an unstable one does not count as escaped too); ends[0, b], [1, b],
+    [2, b] terminated (the task's, or failed), truncated (elapsed reached max_steps >= 0 and
+    not terminated) and success (the task's, and not failed).
+
+    One compiled pass: at B = 1 each of its dozen numpy expressions cost about as much as
+    this call.
+    """
+    for b in range(unstable.shape[0]):
+        elapsed[b] += 1
+        escaped = (abs(centroid[0, b]) > arena or abs(centroid[1, b]) > arena
+                   or abs(centroid[2, b]) > arena)
+        failed = unstable[b] or escaped
+        # flag * -penalty, as numpy's bool * float: -0.0 where the flag is off.
+        terms[0, b] = (1.0 if unstable[b] else 0.0) * -UNSTABLE_PENALTY
+        terms[1, b] = (1.0 if escaped and not unstable[b] else 0.0) * -ESCAPE_PENALTY
+        terminated = task_terminated[b] or failed
+        ends[0, b] = terminated
+        ends[1, b] = max_steps >= 0 and elapsed[b] >= max_steps and not terminated
+        ends[2, b] = task_success[b] and not failed
+
+
 def make_body(body, resolution: int, size: float, actuated=None) -> Body:
     """The body named by a preset (BODY_PRESETS, or a robot of ROBOTS) or given as an
     (X, Y, Z) voxel mask of cells of edge `size`, its min corner at the origin; `actuated`, an
@@ -368,22 +394,18 @@ class MassSpringVectorEnv(VectorEnv):
         forces = self.actuator.apply(self.sim, actions)
         self.task.before_step(self.sim)
         self.sim.step(self.substeps, forces=forces)
-        self._elapsed += 1
 
-        terms, terminated, success = self.task.outcome(self.sim, actions)
+        terms, task_terminated, task_success = self.task.outcome(self.sim, actions)
         unstable = self.sim.unstable
-        # The arena: the centroid within arena_size of the origin along every axis.
-        escaped = (np.abs(self.sim.centroid().T) > self.arena_size).any(axis=0)
-        failed = unstable | escaped
-        terms["unstable"] = unstable * -UNSTABLE_PENALTY
+        judged = np.empty((2, self.num_envs))
+        ends = np.empty((3, self.num_envs), dtype=bool)
+        compiled_call(_judge, self.sim.centroid().T, unstable, self.arena_size,
+                      task_terminated, task_success, self._elapsed,
+                      -1 if self.max_episode_steps is None else self.max_episode_steps,
+                      judged, ends)
         # Leaving the arena ends the episode as a failure, never as a way out of step costs.
-        terms["escaped"] = (escaped > unstable) * -ESCAPE_PENALTY  # escaped and not unstable
-        terminated = terminated | failed
-        success = success > failed  # success and not failed
-        if self.max_episode_steps is None:
-            truncated = np.zeros(self.num_envs, dtype=bool)
-        else:
-            truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
+        terms["unstable"], terms["escaped"] = judged
+        terminated, truncated, success = ends
         if resetting is not None:
             success = success & ~resetting
             for name in terms:

@@ -223,6 +223,7 @@ class Simulator:
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
         self._entry = None
         self._flat_x, self._flat_v = self._store_x.reshape(-1), self._store_v.reshape(-1)
+        self._all_particles = np.arange(n, dtype=np.int64)
         state = (self._flat_x, self._flat_v, self._store_ext.reshape(-1))
         bodies = (self._store_mass.reshape(-1), self._store_inv_mass.reshape(-1),
                   self._store_k.reshape(-1), self._store_muscle_rest.reshape(-1),
@@ -631,22 +632,43 @@ class Simulator:
         return out
 
     def centroid(self, particles=None) -> np.ndarray:
-        """(B, 3) mean position in m of all particles (the centre of mass) or of `particles`."""
-        if particles is None:  # every env step asks for this: one compiled pass
-            out = np.empty((3, self.num_envs))
-            compiled_call(kernels.centroid, self._flat_x, self._stride, self._chunks, out)
-            return out.T
-        x = self._x[particles]
-        return np.add.reduce(x, axis=0).T * (1.0 / x.shape[0])  # mean, without its overhead
+        """(B, 3) mean position in m of all particles (the centre of mass) or of the index
+        array `particles`."""
+        return self._mean(self._flat_x, particles)
 
     def centroid_velocity(self, particles=None) -> np.ndarray:
         """(B, 3) mean velocity in m/s of all particles or of the index array `particles`."""
+        return self._mean(self._flat_v, particles)
+
+    def _mean(self, flat, particles) -> np.ndarray:
+        """(B, 3) mean of the flat storage `flat` over `particles` (None: all), in one
+        compiled pass (tasks ask a few times a step)."""
         if particles is None:
-            out = np.empty((3, self.num_envs))
-            compiled_call(kernels.centroid, self._flat_v, self._stride, self._chunks, out)
-            return out.T
-        v = self._v[particles]
-        return np.add.reduce(v, axis=0).T * (1.0 / v.shape[0])
+            particles = self._all_particles
+        elif not (isinstance(particles, np.ndarray) and particles.dtype == np.int64
+                  and particles.ndim == 1):
+            particles = self._particle_indices(particles)
+        out = np.empty((3, self.num_envs))
+        if not compiled_call(kernels.centroid, flat, self._stride, self._chunks, particles, out):
+            # Negative indices (numpy's from the end) or an error naming what is wrong.
+            compiled_call(kernels.centroid, flat, self._stride, self._chunks,
+                          self._particle_indices(particles), out)
+        return out.T
+
+    def _particle_indices(self, particles) -> np.ndarray:
+        """(K,) int64 indices in [0, N) of `particles` as numpy indexes an (N,) array (ints,
+        negative ones from the end, or an (N,) bool mask), at least one."""
+        if np.size(particles) == 0:
+            raise ValueError("particles must select at least one particle, got none")
+        try:
+            indices = np.arange(self.body.num_particles)[np.asarray(particles)]
+        except IndexError as error:
+            raise ValueError(f"particles must index the {self.body.num_particles} "
+                             f"particles: {error}") from None
+        if indices.ndim != 1 or indices.size == 0:
+            raise ValueError(f"particles must select at least one particle as a 1-D index, "
+                             f"got {np.shape(particles)}")
+        return indices.astype(np.int64)
 
     def max_speed(self) -> np.ndarray:
         """(B,) speed of the fastest particle in m/s."""

@@ -107,7 +107,7 @@ class Jumper(RobotTask):
         centroid = self.robot_centroid(sim)
         rise = centroid[:, 1] - self.start_height
         best = np.maximum(self.best, rise)
-        xz = centroid[:, [0, 2]]
+        xz = centroid[:, ::2]  # x and z (a view: no fancy index)
         step = xz - self.last_xz
         terms = {"height": self.height_weight * (best - self.best),
                  "drift": -self.drift_weight * np.sqrt(np.einsum("ij,ij->i", step, step))}

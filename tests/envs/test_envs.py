@@ -173,6 +173,57 @@ def test_leaving_the_arena_ends_the_episode_as_a_failure_with_a_penalty():
     assert env.observation_space.contains(obs)
 
 
+@pytest.mark.parametrize("env_id", ["msenv/HoldHeight-v0", "msenv/Jumper-v0"])
+def test_actions_outside_the_box_act_as_its_nearest_bound(env_id):
+    runs = []
+    for scale in (1.0, 5.0):
+        env = gym.make(env_id).unwrapped
+        env.reset(seed=3)
+        size = env.action_space.shape[0]
+        action = scale * np.where(np.arange(size) % 2 == 0, 1.0, -1.0)
+        action[0] = 0.25  # inside the box: as it is
+        runs.append([env.step(action)[:2] for _ in range(5)])
+    for (obs, reward), (obs_out, reward_out) in zip(*runs):
+        np.testing.assert_array_equal(obs, obs_out)
+        assert reward == reward_out
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_leaving_the_arena_along_any_axis_ends_the_episode(axis):
+    env = gym.make("msenv/HoldHeight-v0", arena_size=1.0).unwrapped
+    env.reset(seed=0)
+    state = env.sim.x.copy()
+    state[..., axis] += 1.5 if axis == 1 else -1.5  # the centroid 1.0 m past the edge
+    env.sim.x = state
+    _, reward, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert terminated and info["reward_escaped"] == -10.0 and reward <= -10.0
+
+
+def test_the_env_judges_every_combination_of_its_ends_as_documented():
+    # The compiled judgement against its rules in numpy, over every combination of an
+    # unstable body, a centroid out of the arena along each axis, the task's termination and
+    # success, and the time limit (reached, not reached, none).
+    from msenv.envs.vector_env import _judge
+
+    grid = np.array(np.meshgrid(*[[0, 1]] * 7, indexing="ij")).reshape(7, -1).astype(bool)
+    unstable, out_x, out_y, out_z, task_end, task_success, late = grid
+    b = unstable.size
+    centroid = np.where(np.array([out_x, out_y, out_z]), -25.0, 19.0)
+    for max_steps in (-1, 5):
+        elapsed = np.where(late, 4, 3).astype(np.int64)
+        terms, ends = np.empty((2, b)), np.empty((3, b), dtype=bool)
+        _judge(centroid, unstable, 20.0, task_end, task_success, elapsed, max_steps, terms, ends)
+        escaped = out_x | out_y | out_z
+        failed = unstable | escaped
+        assert (elapsed == np.where(late, 5, 4)).all()
+        np.testing.assert_array_equal(terms[0], np.where(unstable, -10.0, 0.0))
+        np.testing.assert_array_equal(terms[1], np.where(escaped & ~unstable, -10.0, 0.0))
+        np.testing.assert_array_equal(ends[0], task_end | failed)
+        reached = late if max_steps == 5 else np.zeros(b, dtype=bool)
+        np.testing.assert_array_equal(ends[1], reached & ~(task_end | failed))
+        np.testing.assert_array_equal(ends[2], task_success & ~failed)
+
+
 def test_domain_randomization_draws_mass_and_stiffness_per_episode():
     env = gym.make("msenv/HoldHeight-v0", mass_range=(0.5, 2.0), stiffness_scale_range=(0.5, 2.0))
     masses, stiffness = set(), set()

@@ -92,6 +92,32 @@ def test_relative_state_is_the_state_in_the_centroid_frame(num_envs):
     np.testing.assert_array_equal(out[:, -2:], 7.0)
 
 
+@pytest.mark.parametrize("num_envs", [1, 70, 300])
+def test_the_centroid_of_some_particles_is_their_mean_as_numpy_sums_it(num_envs):
+    rng = np.random.default_rng(num_envs)
+    sim = Simulator(Body.cube(resolution=2), num_envs=num_envs)
+    sim.x = sim.x + rng.normal(0.0, 0.3, sim.x.shape)
+    sim.v = rng.normal(0.0, 2.0, sim.v.shape)
+    mask = np.arange(27) % 3 == 1
+    # Any numpy index of the particles: ints in any order, negative ones, a list, a mask.
+    for particles in (np.array([5, 0, 26, 13]), np.array([-1, 2]), [3], mask,
+                      np.array([4, 4, 9], dtype=np.int32)):
+        picked = np.arange(27)[particles]
+        # Bit for bit the tasks' former numpy expression: summed in the index's order / K.
+        expected_x = np.add.reduce(sim.x.transpose(1, 0, 2)[picked], axis=0) * (1 / picked.size)
+        expected_v = np.add.reduce(sim.v.transpose(1, 0, 2)[picked], axis=0) * (1 / picked.size)
+        np.testing.assert_array_equal(sim.centroid(particles), expected_x)
+        np.testing.assert_array_equal(sim.centroid_velocity(particles), expected_v)
+    for bad, message in ((np.array([27]), "particles must index the 27 particles"),
+                         ([0, -28], "particles must index the 27 particles"),
+                         ([], "at least one particle"), (np.zeros(27, bool), "at least one"),
+                         ([[1, 2]], "1-D index")):
+        with pytest.raises(ValueError, match=message):
+            sim.centroid(bad)
+        with pytest.raises(ValueError, match=message):
+            sim.centroid_velocity(bad)
+
+
 def test_stiffness_version_counts_changes():
     sim = Simulator(Body.cube(), num_envs=2)
     before = sim.stiffness_version

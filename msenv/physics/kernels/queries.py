@@ -90,8 +90,33 @@ def _centroid_rows(a, nb, b0, b1, out, first):
 
 
 @njit(**DISTINCT)
-def centroid(a, nb, chunks, out):
-    """out (3, B) = the mean over particles of a flat (N, 3, nb) storage, for the bodies
-    chunks[0]..chunks[-1], summed particle by particle and scaled by 1/N (numpy's order)."""
-    for c in range(chunks.shape[0] - 1):
-        _centroid_rows(a, nb, chunks[c], chunks[c + 1], out, uint64(chunks[c]))
+def centroid(a, nb, chunks, particles, out):
+    """out (3, B) = the mean over the listed `particles` ((K,) int64 indices, in order) of a
+    flat (N, 3, nb) storage, for the bodies chunks[0]..chunks[-1]: summed particle by
+    particle and scaled by 1/K, numpy's order for x[particles].sum(axis=0) / K (a task asks
+    for a part of its scene a few times a step: numpy's fancy index and reduction cost
+    several times this call). False, with out untouched, where an index is not in [0, N) or
+    none is given."""
+    n = a.shape[0] // (3 * nb)
+    k = particles.shape[0]
+    for j in range(k):
+        if not 0 <= particles[j] < n:
+            return False
+    if k == 0:
+        return False
+    scale = 1.0 / k
+    for ch in range(chunks.shape[0] - 1):
+        b0 = chunks[ch]
+        m = uint64(chunks[ch + 1] - b0)
+        first = uint64(b0)
+        for c in range(3):
+            offset = row(3 * particles[0] + c, nb, b0)
+            for b in range(m):
+                out[c, first + b] = a[offset + b]
+            for j in range(1, k):
+                offset = row(3 * particles[j] + c, nb, b0)
+                for b in range(m):
+                    out[c, first + b] += a[offset + b]
+            for b in range(m):
+                out[c, first + b] *= scale
+    return True
