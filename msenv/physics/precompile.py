@@ -4,9 +4,14 @@ The first step of a scene (bodies in contact) compiles the contact stage (add_co
 two walks, which the kernel calls at their addresses: kernels/addresses.py) and the
 integrator's kernel, pieces whose code does not depend on each other's. numba compiles in one
 thread, under one lock, so on a machine of two or more cores a second process is the only way
-to compile two at once. `contact_addresses` starts a helper that compiles the kernel into
-numba's disk cache while this process compiles the contact stage (about as long, on this
-project's 2-core machine); the Simulator then loads the kernel from the cache.
+to compile two at once. A scene's Simulator starts a helper when it is built (`begin`), so
+that it works while this process compiles what comes before the first step (an env's
+observation and reset kernels): that helper compiles edge_walk and then the kernel into
+numba's disk cache, while the first step here compiles face_walk, loads edge_walk from the
+cache, compiles add_contact and then loads the kernel, about as much on each core of this
+project's 2-core machine. A scene stepped right after it was built (its helper begun less
+than EDGE_LEAD before) would only compile edge_walk twice: its first step stops that helper
+and starts one for the kernel alone, as does the first step of a scene that began none.
 
 When face_walk came from the cache (in under WARM_SECONDS) the rest is most likely there
 too: the helper is stopped, and this process loads or compiles the rest itself. If the
@@ -35,6 +40,14 @@ WARM_SECONDS = 1.0
 """face_walk ready in less time came from numba's cache: the helper is not needed"""
 HELPER_TIMEOUT = 600.0
 """seconds to wait for the helper before going on without it"""
+EDGE_LEAD = 1.5
+"""seconds a helper must have been at work before the first step for its edge_walk to come
+before this process needs it (its import and edge_walk against this process's face_walk)"""
+_BEGUN: dict = {}
+"""kernel argument types -> the helper begun for them when a scene was built, until a scene of
+those types takes it at its first step"""
+_IN_HELPER = False
+"""True in a helper, which begins no helper of its own"""
 
 
 def _cores() -> int:
@@ -45,9 +58,9 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def start(simulator) -> subprocess.Popen | None:
-    """A helper process compiling the kernel of `simulator` (None on one core, in a frozen
-    application, or if it cannot be started)."""
+def start(simulator, edge: bool = False) -> subprocess.Popen | None:
+    """A helper process compiling the kernel of `simulator`, after its edge_walk if `edge`
+    (None on one core, in a frozen application, or if it cannot be started)."""
     if _cores() < 2 or getattr(sys, "frozen", False):
         return None
     path = None
@@ -56,14 +69,59 @@ def start(simulator) -> subprocess.Popen | None:
             path = handle.name
             pickle.dump((simulator.body, simulator.params, simulator.num_envs), handle)
         root = str(Path(__file__).resolve().parents[2])  # the folder holding this msenv
+        share = "edge" if edge else "kernel"
         helper = subprocess.Popen(
-            [sys.executable, "-c", _HELPER, root, path], stdin=subprocess.DEVNULL,
+            [sys.executable, "-c", _HELPER, root, path, share], stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             creationflags=getattr(subprocess, "CREATE_NO_WINDOW", 0))
     except Exception:  # no helper is no error: this process compiles everything itself
         _remove(path)
         return None
     helper.pickle_path = path
+    helper.begun = time.perf_counter()
+    return helper
+
+
+def begin(simulator) -> None:
+    """Start a helper for the kernel of `simulator` (a scene, just built) unless this process
+    has compiled that kernel, a helper for it is under way, or this is a helper: its first step
+    takes it (`take`)."""
+    if _IN_HELPER:
+        return
+    signature = simulator._kernel_signature()
+    if (signature in simulator._advance.overloads or signature in _BEGUN
+            or _cached(simulator._advance, signature)):
+        return
+    helper = start(simulator, edge=True)
+    if helper is not None:
+        _BEGUN[signature] = helper
+
+
+def _cached(dispatcher, signature: tuple) -> bool:
+    """Whether numba's disk cache holds `dispatcher` compiled for `signature` (the key numba's
+    Cache.load_overload looks up, read without loading the code); False where that cannot be
+    told."""
+    try:
+        cache = dispatcher._cache
+        key = cache._index_key(signature, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:  # numba's internals moved, or no cache: assume it is not there
+        return False
+
+
+def take(simulator) -> subprocess.Popen | None:
+    """The helper for the kernel of `simulator` at its first step: the one begun when a scene
+    of its types was built, if it began at least EDGE_LEAD ago; else a new one for the kernel
+    alone if this process lacks it (stepped right after it was built, the integrator changed
+    since, unpickled); else None."""
+    signature = simulator._kernel_signature()
+    helper = _BEGUN.pop(signature, None)
+    if helper is not None and time.perf_counter() - helper.begun < EDGE_LEAD:
+        stop(helper)  # its edge_walk would come after this process has compiled its own
+        helper = None
+    if (helper is None and signature not in simulator._advance.overloads
+            and not _cached(simulator._advance, signature)):
+        helper = start(simulator)
     return helper
 
 
@@ -97,20 +155,19 @@ def finish(helper: subprocess.Popen | None) -> None:
                       f"scene's kernel itself", RuntimeWarning, stacklevel=2)
 
 
-def contact_addresses(signatures: dict, simulator=None) -> list[int]:
+def contact_addresses(signatures: dict, helper: subprocess.Popen | None = None) -> list[int]:
     """The addresses of add_contact, face_walk and edge_walk (contact.contact_signatures'
     dispatchers and types) compiled or loaded from numba's cache, in the order of the
-    kernels' `function` array; with a helper compiling `simulator`'s kernel meanwhile when
-    `simulator` is given. Returns once the helper is done (the kernel then loads from the
-    cache) or stopped."""
-    helper = start(simulator) if simulator is not None else None
+    kernels' `function` array, with `helper` (`take`) compiling edge_walk and the kernel
+    meanwhile. Returns once the helper is done (the kernel then loads from the cache) or
+    stopped."""
     try:
         began = time.perf_counter()
         face = address_of(*signatures["face_walk"])
         if helper is not None and time.perf_counter() - began < WARM_SECONDS:
             stop(helper)  # face_walk came from the cache: so does the rest
             helper = None
-        edge = address_of(*signatures["edge_walk"])
+        edge = address_of(*signatures["edge_walk"])  # from the helper's cache once it is there
         add = address_of(*signatures["add_contact"])
     except BaseException:
         stop(helper)
@@ -120,10 +177,12 @@ def contact_addresses(signatures: dict, simulator=None) -> list[int]:
 
 
 def main() -> None:
-    """The helper: the Simulator from the pickle named in argv; compile its kernel before the
-    contact stage it calls, which the other process compiles for the types given to
-    addresses.DEFERRED."""
-    path = sys.argv[2]
+    """The helper: the Simulator from the pickle named in argv; compile its edge_walk if
+    argv[3] is "edge", then its kernel before the rest of the contact stage it calls, which
+    the other process compiles for the types given to addresses.DEFERRED."""
+    global _IN_HELPER
+    _IN_HELPER = True
+    path, share = sys.argv[2], sys.argv[3]
     with open(path, "rb") as handle:
         body, params, num_envs = pickle.load(handle)
     _remove(path)
@@ -131,6 +190,9 @@ def main() -> None:
     from msenv.physics.simulator import Simulator
 
     simulator = Simulator(body, params, num_envs)
+    signatures = simulator._contact_signatures()
+    if share == "edge":
+        address_of(*signatures["edge_walk"])
     addresses.DEFERRED.update((dispatcher.py_func.__name__, tuple(types)) for dispatcher, types
-                              in simulator._contact_signatures().values())
+                              in signatures.values())
     simulator._compile_kernel()

@@ -114,6 +114,8 @@ class Simulator:
         self.set_mass(params.mass)
         self.set_stiffness(*params.stiffness)
         self.reset()
+        if self._kernel_args[4][6].ndim == 1:  # a scene: a helper compiles part of its first step
+            precompile.begin(self)
 
     def _allocate(self) -> None:
         """Storage, scratch buffers, chunks and the kernel's argument tuples for num_envs bodies."""
@@ -579,10 +581,14 @@ class Simulator:
         return ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
                 [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
 
+    def _kernel_signature(self) -> tuple:
+        """The argument types of this simulator's kernel."""
+        return tuple(numba.typeof(a) for a in self._calls(1)[0])
+
     def _compile_kernel(self) -> tuple:
         """Compile (or load from numba's cache) this simulator's kernel without running it
         (for msenv.physics.precompile's helper); its argument types."""
-        signature = tuple(numba.typeof(a) for a in self._calls(1)[0])
+        signature = self._kernel_signature()
         self._advance.compile(signature)
         return signature
 
@@ -602,8 +608,7 @@ class Simulator:
             if self._contact_function[0] == 0 and self._kernel_args[4][6].ndim == 1:
                 with kernels.compile_notice():  # a helper compiles the kernel meanwhile
                     self._contact_function[:] = precompile.contact_addresses(
-                        self._contact_signatures(),
-                        None if self._advance.overloads else self)
+                        self._contact_signatures(), precompile.take(self))
             compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1

@@ -390,9 +390,11 @@ def test_the_kernel_compiled_ahead_is_the_one_a_step_calls():
 
 
 @pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
-def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
-    # A fresh numba cache: the helper (msenv.physics.precompile) compiles the kernel into it;
-    # a later process's first step of the scene then compiles only the contact stage.
+def test_a_scenes_helper_begun_at_its_building_compiles_its_share_of_the_first_step(tmp_path):
+    # A fresh numba cache: building a scene begins a helper (msenv.physics.precompile), one for
+    # its kernel's types however many scenes of them are built, none for a single body; it
+    # compiles edge_walk and the kernel into the cache, and a later process's first step of the
+    # scene then compiles only face_walk and add_contact.
     import os
     import subprocess
     import sys
@@ -400,14 +402,20 @@ def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     scene = "Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0)))"
     helper = subprocess.run([sys.executable, "-c", (
-        "import sys\nfrom msenv.physics import Body, Simulator, precompile\n"
-        f"helper = precompile.start(Simulator({scene}))\n"
+        "import sys, time\nfrom msenv.physics import Body, Simulator, precompile\n"
+        f"sim = Simulator({scene})\n"
+        "begun = list(precompile._BEGUN.values())\n"
+        f"Simulator({scene}), Simulator(Body.cube())\n"
+        "assert len(begun) == 1 and list(precompile._BEGUN.values()) == begun, begun\n"
+        "time.sleep(precompile.EDGE_LEAD)\n"
+        "helper = precompile.take(sim)\n"
+        "assert helper is not None and helper.args[-1] == 'edge' and not precompile._BEGUN\n"
         "sys.exit(helper.wait(timeout=300))\n")],
         capture_output=True, text=True, env=env, timeout=320)
     assert helper.returncode == 0, helper.stderr
     step = subprocess.run([sys.executable, "-c", (
         "from numba.core import event\nfrom msenv.physics import Body, Simulator, precompile\n"
-        "precompile.start = lambda simulator: None\n"  # no helper here: the first one's cache
+        "precompile.start = lambda simulator, edge=False: None\n"  # no helper: the first's cache
         "class Names(event.Listener):\n"
         "    def on_start(self, ev): print(ev.data['dispatcher'].py_func.__name__)\n"
         "    def on_end(self, ev): pass\n"
@@ -416,8 +424,37 @@ def test_a_scenes_helper_compiles_its_kernel_for_the_first_step(tmp_path):
         capture_output=True, text=True, env=env, timeout=300)
     assert step.returncode == 0, step.stderr
     compiled = set(step.stdout.split())
-    assert {"face_walk", "edge_walk", "add_contact"} <= compiled  # this process's share
-    assert "chunk_semi_implicit" not in compiled, compiled  # the helper's
+    assert {"face_walk", "add_contact"} <= compiled  # this process's share
+    assert not {"edge_walk", "chunk_semi_implicit"} & compiled, compiled  # the helper's
+
+
+@pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
+def test_a_scene_stepped_right_after_its_building_gets_a_helper_for_its_kernel_alone(tmp_path):
+    # Its edge_walk would come too late to spare this process compiling its own: the first
+    # step stops the helper begun at the building and starts one for the kernel only; with the
+    # kernel in numba's cache (the second process) no helper is begun or started at all.
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    scene = "Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0)))"
+    script = ("import sys\nfrom msenv.physics import Body, Simulator, precompile\n"
+              f"sim = Simulator({scene})\n"
+              "begun = list(precompile._BEGUN.values())\n"
+              "helper = precompile.take(sim)\n"
+              "print(len(begun), begun[0].poll() if begun else None,\n"
+              "      helper.args[-1] if helper else None)\n"
+              "sys.exit(helper.wait(timeout=300) if helper else 0)\n")
+    cold = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          env=env, timeout=320)
+    assert cold.returncode == 0, cold.stderr
+    count, code, share = cold.stdout.split()
+    assert count == "1" and code != "None" and share == "kernel", cold.stdout  # stopped
+    warm = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          env=env, timeout=300)
+    assert warm.returncode == 0, warm.stderr
+    assert warm.stdout.split() == ["0", "None", "None"], warm.stdout
 
 
 @pytest.mark.skipif(__import__("importlib").util.find_spec("fcntl") is None,
