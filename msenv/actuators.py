@@ -182,9 +182,7 @@ class DrivenActuator(Actuator):
                           (high - held) / self.control_dt)
 
     def apply(self, sim, actions):
-        v = sim.v.copy()
-        v[:, self.particles] = self.velocities(sim, actions)
-        sim.v = v
+        sim.set_velocities(self.particles, self.velocities(sim, actions))
         return None
 
 

@@ -491,6 +491,20 @@ class Simulator:
     def v(self, value) -> None:
         self._v[...] = self._state_array("v", value).transpose(1, 2, 0)
 
+    def set_velocities(self, particles, velocities) -> None:
+        """Set the velocities in m/s of `particles` (an index array, as `centroid` takes) to
+        (B, H, 3) or (H, 3) `velocities` (checked as `sim.v`'s), the others' left as they are:
+        how an actuator drives held particles without copying and checking every velocity."""
+        if not (isinstance(particles, np.ndarray) and particles.dtype == np.int64
+                and particles.ndim == 1):
+            particles = self._particle_indices(particles)
+        array = self._state_array("velocities", velocities, n=particles.shape[0])
+        try:
+            self._v[particles] = array.transpose(1, 2, 0)
+        except IndexError as error:
+            raise ValueError(f"particles must index the {self.body.num_particles} "
+                             f"particles: {error}") from None
+
     @property
     def unstable(self) -> np.ndarray:
         """(B,) bool: bodies that blew up and are frozen until `reset` (a copy)."""
@@ -501,11 +515,12 @@ class Simulator:
         """(B,) simulated seconds since each body's last reset (a copy)."""
         return self._time.copy()
 
-    def _state_array(self, name: str, value, count: int | None = None) -> np.ndarray:
-        """`value` as a (count, N, 3) array of finite entries within STATE_LIMIT; an (N, 3)
-        value is repeated for every body."""
+    def _state_array(self, name: str, value, count: int | None = None,
+                     n: int | None = None) -> np.ndarray:
+        """`value` as a (count, n, 3) array of finite entries within STATE_LIMIT (count: B,
+        n: N by default); an (n, 3) value is repeated for every body."""
         count = self.num_envs if count is None else count
-        n = self.body.num_particles
+        n = self.body.num_particles if n is None else n
         array = real_array(name, value)
         if array.shape == (n, 3):
             array = np.broadcast_to(array, (count, n, 3))

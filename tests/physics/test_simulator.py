@@ -118,6 +118,35 @@ def test_the_centroid_of_some_particles_is_their_mean_as_numpy_sums_it(num_envs)
             sim.centroid_velocity(bad)
 
 
+@pytest.mark.parametrize("num_envs", [1, 5])
+def test_set_velocities_sets_the_listed_particles_and_leaves_the_rest(num_envs):
+    rng = np.random.default_rng(num_envs)
+    sim = Simulator(Body.cube(resolution=2), num_envs=num_envs)
+    sim.v = rng.normal(0.0, 2.0, sim.v.shape)
+    for particles in (np.array([5, 0, 26]), [-1, 3], np.arange(27) % 4 == 1):
+        picked = np.arange(27)[particles]
+        before = sim.v.copy()
+        new = rng.normal(0.0, 1.0, (num_envs, picked.size, 3))
+        sim.set_velocities(particles, new)
+        expected = before.copy()
+        expected[:, picked] = new
+        np.testing.assert_array_equal(sim.v, expected)
+    sim.set_velocities(np.array([7, 8]), [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])  # (H, 3): every body
+    np.testing.assert_array_equal(sim.v[:, 7:9], np.broadcast_to([[1, 2, 3], [4, 5, 6]],
+                                                                 (num_envs, 2, 3)))
+    for particles, velocities, message in (
+            (np.array([27]), np.zeros((1, 3)), "particles must index the 27 particles"),
+            ([0, -28], np.zeros((2, 3)), "particles must index the 27 particles"),
+            ([], np.zeros((0, 3)), "at least one particle"),
+            ([1, 2], np.zeros((3, 3)), r"velocities must have shape \(%d, 2, 3\)" % num_envs),
+            ([1], [[0.0, np.nan, 0.0]], "velocities must be finite"),
+            ([1], [[0.0, 2e9, 0.0]], "velocities must be finite")):
+        before = sim.v.copy()
+        with pytest.raises(ValueError, match=message):
+            sim.set_velocities(particles, velocities)
+        np.testing.assert_array_equal(sim.v, before)  # nothing set
+
+
 def test_stiffness_version_counts_changes():
     sim = Simulator(Body.cube(), num_envs=2)
     before = sim.stiffness_version
