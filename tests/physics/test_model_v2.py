@@ -356,6 +356,31 @@ def test_a_batch_equals_separate_runs_with_masses_pins_and_actuation(integrator)
         np.testing.assert_array_equal(batch.v[i], sim.v[0])
 
 
+def test_a_threaded_batch_sets_every_bodys_muscles_as_separate_batches_do():
+    # At B >= 256 set_actuation runs on threads, chunk by chunk: every body's rest lengths
+    # (and their inverses, which the steps use) bit for bit those of unthreaded batches.
+    from msenv.physics.simulator import _PARALLEL_MIN_BODIES
+
+    mask = np.ones((2, 1, 2), dtype=bool)
+    body = Body.from_voxels(mask, actuated=mask).translated((0.0, 0.5, 0.0))
+    params = PhysicsParams(muscle_strength=0.4)
+    b = _PARALLEL_MIN_BODIES + 37
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, (4, b, 4))
+    threaded = Simulator(body, params, num_envs=b)
+    parts = [Simulator(body, params, num_envs=n) for n in (200, b - 200)]
+    assert threaded._parallel and not any(part._parallel for part in parts)
+    for step in range(4):
+        threaded.set_actuation(actions[step])
+        threaded.step(5)
+        for part, start in zip(parts, (0, 200)):
+            part.set_actuation(actions[step, start:start + part.num_envs])
+            part.step(5)
+        np.testing.assert_array_equal(
+            threaded.rest_lengths(), np.concatenate([part.rest_lengths() for part in parts]))
+    np.testing.assert_array_equal(threaded.x, np.concatenate([part.x for part in parts]))
+
+
 def test_each_body_gets_its_own_actuation_in_any_array_order():
     mask = np.ones((2, 1, 1), dtype=bool)
     body = Body.from_voxels(mask, actuated=mask)
