@@ -1,22 +1,27 @@
-"""A scene's first step, compiled on two cores: a helper process compiles part of it.
+"""A simulator's first step, compiled on two cores: a helper process compiles part of it.
 
-The first step of a scene (bodies in contact) compiles the contact stage (add_contact and its
-two walks, which the kernel calls at their addresses: kernels/addresses.py) and the
-integrator's kernel, pieces whose code does not depend on each other's. numba compiles in one
-thread, under one lock, so on a machine of two or more cores a second process is the only way
-to compile two at once. A scene's Simulator starts a helper when it is built (`begin`), so
-that it works while this process compiles what comes before the first step (an env's
-observation and reset kernels): that helper compiles edge_walk and then the kernel into
-numba's disk cache, while the first step here compiles face_walk, loads edge_walk from the
-cache, compiles add_contact and then loads the kernel, about as much on each core of this
-project's 2-core machine. A scene stepped right after it was built (its helper begun less
-than EDGE_LEAD before) would only compile edge_walk twice: its first step stops that helper
-and starts one for the kernel alone, as does the first step of a scene that began none.
+numba compiles in one thread, under one lock, so on a machine of two or more cores a second
+process is the only way to compile two things at once. Building a Simulator whose kernel
+(the integrator's, for its argument types) numba's disk cache does not hold starts a helper
+(`begin`) that compiles the kernel into that cache while this process compiles what comes
+before the first step (an env's observation, reset and actuation kernels); the first step
+then loads the kernel from the cache (`take`, `finish`).
 
-When face_walk came from the cache (in under WARM_SECONDS) the rest is most likely there
-too: the helper is stopped, and this process loads or compiles the rest itself. If the
-helper fails or cannot start, this process compiles whatever the cache does not hold, as it
-would without one (a failed helper is reported with a RuntimeWarning).
+A scene (bodies in contact) also compiles the contact stage (add_contact and its two walks,
+which the kernel calls at their addresses: kernels/addresses.py), code that does not depend
+on the kernel's: its helper compiles edge_walk first, then the kernel, while the first step
+here compiles face_walk, loads edge_walk from the cache, compiles add_contact and then loads
+the kernel, about as much on each core of this project's 2-core machine.
+
+A simulator stepped right after it was built (its helper begun less than LEAD before, still
+importing msenv) gains nothing by waiting: its first step stops that helper and compiles the
+kernel itself, or, for a scene, starts a helper for the kernel alone, as it does for a scene
+that began none (the integrator changed since, or unpickled). When face_walk came from the
+cache (in under WARM_SECONDS) the rest is most likely there too: the helper is stopped, and
+this process loads or compiles the rest itself. If the helper fails or cannot start, this
+process compiles whatever the cache does not hold, as it would without one (a failed helper
+is reported with a RuntimeWarning). One helper at most is begun per kernel function in a
+process (the first Simulator built for it), so that building many costs no more.
 """
 
 from __future__ import annotations
@@ -40,12 +45,15 @@ WARM_SECONDS = 1.0
 """face_walk ready in less time came from numba's cache: the helper is not needed"""
 HELPER_TIMEOUT = 600.0
 """seconds to wait for the helper before going on without it"""
-EDGE_LEAD = 1.5
-"""seconds a helper must have been at work before the first step for its edge_walk to come
-before this process needs it (its import and edge_walk against this process's face_walk)"""
+LEAD = 1.5
+"""seconds a helper must have been at work before the first step to be worth waiting for
+(about its import of msenv; for a scene, its edge_walk then comes before this process's
+face_walk is done)"""
 _BEGUN: dict = {}
-"""kernel argument types -> the helper begun for them when a scene was built, until a scene of
+"""kernel argument types -> the helper begun for them when a Simulator was built, until one of
 those types takes it at its first step"""
+_ASKED: set = set()
+"""the kernel functions whose first Simulator in this process has been through `begin`"""
 _IN_HELPER = False
 """True in a helper, which begins no helper of its own"""
 
@@ -83,16 +91,16 @@ def start(simulator, edge: bool = False) -> subprocess.Popen | None:
 
 
 def begin(simulator) -> None:
-    """Start a helper for the kernel of `simulator` (a scene, just built) unless this process
-    has compiled that kernel, a helper for it is under way, or this is a helper: its first step
-    takes it (`take`)."""
-    if _IN_HELPER:
+    """Start a helper for the kernel of `simulator` (just built) if it is the first Simulator
+    of its kernel function in this process and neither this process nor numba's cache has
+    that kernel (none in a helper): its first step takes it (`take`)."""
+    if _IN_HELPER or simulator._advance in _ASKED:
         return
+    _ASKED.add(simulator._advance)
     signature = simulator._kernel_signature()
-    if (signature in simulator._advance.overloads or signature in _BEGUN
-            or _cached(simulator._advance, signature)):
+    if signature in simulator._advance.overloads or _cached(simulator._advance, signature):
         return
-    helper = start(simulator, edge=True)
+    helper = start(simulator, edge=simulator._is_scene)
     if helper is not None:
         _BEGUN[signature] = helper
 
@@ -110,16 +118,17 @@ def _cached(dispatcher, signature: tuple) -> bool:
 
 
 def take(simulator) -> subprocess.Popen | None:
-    """The helper for the kernel of `simulator` at its first step: the one begun when a scene
-    of its types was built, if it began at least EDGE_LEAD ago; else a new one for the kernel
-    alone if this process lacks it (stepped right after it was built, the integrator changed
-    since, unpickled); else None."""
+    """The helper for the kernel of `simulator` at its first step: the one begun when a
+    Simulator of its types was built, if it began at least LEAD ago; else, for a scene whose
+    kernel this process lacks, a new one for the kernel alone; else None."""
+    if not _BEGUN and not (simulator._is_scene and not simulator._advance.overloads):
+        return None  # the common case, told without the argument types
     signature = simulator._kernel_signature()
     helper = _BEGUN.pop(signature, None)
-    if helper is not None and time.perf_counter() - helper.begun < EDGE_LEAD:
-        stop(helper)  # its edge_walk would come after this process has compiled its own
+    if helper is not None and time.perf_counter() - helper.begun < LEAD:
+        stop(helper)  # still importing: this process compiles sooner than it would
         helper = None
-    if (helper is None and signature not in simulator._advance.overloads
+    if (helper is None and simulator._is_scene and signature not in simulator._advance.overloads
             and not _cached(simulator._advance, signature)):
         helper = start(simulator)
     return helper
@@ -152,7 +161,7 @@ def finish(helper: subprocess.Popen | None) -> None:
     stop(helper)  # removes its pickle (and kills it, after a timeout)
     if code != 0:
         warnings.warn(f"msenv's compile helper ended with {code}: this process compiles the "
-                      f"scene's kernel itself", RuntimeWarning, stacklevel=2)
+                      f"kernel itself", RuntimeWarning, stacklevel=2)
 
 
 def contact_addresses(signatures: dict, helper: subprocess.Popen | None = None) -> list[int]:
@@ -177,9 +186,10 @@ def contact_addresses(signatures: dict, helper: subprocess.Popen | None = None) 
 
 
 def main() -> None:
-    """The helper: the Simulator from the pickle named in argv; compile its edge_walk if
-    argv[3] is "edge", then its kernel before the rest of the contact stage it calls, which
-    the other process compiles for the types given to addresses.DEFERRED."""
+    """The helper: the Simulator from the pickle named in argv; for a scene, compile its
+    edge_walk if argv[3] is "edge"; then its kernel (a scene's before the rest of the contact
+    stage it calls, which the other process compiles for the types given to
+    addresses.DEFERRED)."""
     global _IN_HELPER
     _IN_HELPER = True
     path, share = sys.argv[2], sys.argv[3]
@@ -190,9 +200,10 @@ def main() -> None:
     from msenv.physics.simulator import Simulator
 
     simulator = Simulator(body, params, num_envs)
-    signatures = simulator._contact_signatures()
-    if share == "edge":
-        address_of(*signatures["edge_walk"])
-    addresses.DEFERRED.update((dispatcher.py_func.__name__, tuple(types)) for dispatcher, types
-                              in signatures.values())
+    if simulator._is_scene:
+        signatures = simulator._contact_signatures()
+        if share == "edge":
+            address_of(*signatures["edge_walk"])
+        addresses.DEFERRED.update((dispatcher.py_func.__name__, tuple(types))
+                                  for dispatcher, types in signatures.values())
     simulator._compile_kernel()

@@ -114,8 +114,7 @@ class Simulator:
         self.set_mass(params.mass)
         self.set_stiffness(*params.stiffness)
         self.reset()
-        if self._kernel_args[4][6].ndim == 1:  # a scene: a helper compiles part of its first step
-            precompile.begin(self)
+        precompile.begin(self)  # a helper compiles the kernel meanwhile, where none is cached
 
     def _allocate(self) -> None:
         """Storage, scratch buffers, chunks and the kernel's argument tuples for num_envs bodies."""
@@ -600,6 +599,11 @@ class Simulator:
         return ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
                 [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
 
+    @property
+    def _is_scene(self) -> bool:
+        """Whether this simulator's kernel has the contact stage (a scene of bodies)."""
+        return self._kernel_args[4][6].ndim == 1
+
     def _kernel_signature(self) -> tuple:
         """The argument types of this simulator's kernel."""
         return tuple(numba.typeof(a) for a in self._calls(1)[0])
@@ -624,10 +628,15 @@ class Simulator:
         # share of a step of one small body).
         calls = self._calls(substeps)
         if self._entry is None:
-            if self._contact_function[0] == 0 and self._kernel_args[4][6].ndim == 1:
+            if self._is_scene and self._contact_function[0] == 0:
                 with kernels.compile_notice():  # a helper compiles the kernel meanwhile
                     self._contact_function[:] = precompile.contact_addresses(
                         self._contact_signatures(), precompile.take(self))
+            elif not self._is_scene:
+                helper = precompile.take(self)
+                if helper is not None:
+                    with kernels.compile_notice():  # the kernel, from the helper's cache
+                        precompile.finish(helper)
             compiled_call(self._advance, *calls[0])
             overloads = getattr(self._advance, "overloads", {})
             self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1

@@ -436,7 +436,7 @@ def test_a_scenes_helper_begun_at_its_building_compiles_its_share_of_the_first_s
         "begun = list(precompile._BEGUN.values())\n"
         f"Simulator({scene}), Simulator(Body.cube())\n"
         "assert len(begun) == 1 and list(precompile._BEGUN.values()) == begun, begun\n"
-        "time.sleep(precompile.EDGE_LEAD)\n"
+        "time.sleep(precompile.LEAD)\n"
         "helper = precompile.take(sim)\n"
         "assert helper is not None and helper.args[-1] == 'edge' and not precompile._BEGUN\n"
         "sys.exit(helper.wait(timeout=300))\n")],
@@ -455,6 +455,38 @@ def test_a_scenes_helper_begun_at_its_building_compiles_its_share_of_the_first_s
     compiled = set(step.stdout.split())
     assert {"face_walk", "add_contact"} <= compiled  # this process's share
     assert not {"edge_walk", "chunk_semi_implicit"} & compiled, compiled  # the helper's
+
+
+@pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
+def test_a_bodys_helper_compiles_its_kernel_while_this_process_goes_on(tmp_path):
+    # A fresh numba cache: building a single body begins a helper for the kernel alone; a
+    # first step after LEAD waits for it and loads the kernel from its cache instead of
+    # compiling it. A second process finds the kernel cached and begins none.
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    script = ("import sys, time\nfrom numba.core import event\n"
+              "from msenv.physics import Body, Simulator, precompile\n"
+              "class Names(event.Listener):\n"
+              "    def on_start(self, ev): print(ev.data['dispatcher'].py_func.__name__)\n"
+              "    def on_end(self, ev): pass\n"
+              "event.register('numba:compile', Names())\n"
+              "sim = Simulator(Body.cube().translated((0.0, 0.5, 0.0)))\n"
+              "begun = list(precompile._BEGUN.values())\n"
+              "print('begun', len(begun), begun[0].args[-1] if begun else None)\n"
+              "time.sleep(precompile.LEAD)\n"
+              "sim.step(1)\n"
+              "print('helper', begun[0].returncode if begun else None)\n")
+    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                           env=env, timeout=300) for _ in range(2)]
+    for run in runs:
+        assert run.returncode == 0, run.stderr
+    cold, warm = (run.stdout.split("\n") for run in runs)
+    assert "begun 1 kernel" in cold and "helper 0" in cold, cold
+    assert "chunk_semi_implicit" not in cold, cold  # the helper's, loaded from its cache
+    assert "begun 0 None" in warm and "chunk_semi_implicit" not in warm, warm
 
 
 @pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
