@@ -13,7 +13,7 @@ from msenv.physics.kernels.layout import W_FORCE
 from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_signatures
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
-from msenv.physics.kernels.stages.muscles import set_actuation, set_actuation_parallel
+from msenv.physics.kernels.stages.muscles import set_actuation
 from msenv.physics.kernels.stages.strain_limit import STRAIN_LIMITED
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -220,7 +220,6 @@ class Simulator:
         self._bounds = [(int(c0), int(c1)) for c0, c1 in zip(self._chunks[:-1], self._chunks[1:])]
         self._relative_state = (kernels.relative_state_parallel if parallel
                                 else kernels.relative_state)
-        self._set_actuation = set_actuation_parallel if parallel else set_actuation
         self._prm = np.zeros(kernels.NUM_PRM)
         # The kernel takes the (R, B) arrays flat; these reshapes are views, made once.
         self._entry = None
@@ -437,14 +436,11 @@ class Simulator:
                 self._actuation, self._muscle_weights, self._muscle_rest0,
                 self._params.muscle_strength, self._stride, self._flat_muscle_rest,
                 self._flat_muscle_inv_rest)
-        if self._parallel:
-            args = (*args, self._chunks)
         if self._muscle_entry is None:
-            kernel = self._set_actuation
-            ok = compiled_call(kernel, *args)
-            overloads = kernel.overloads
+            ok = compiled_call(set_actuation, *args)
+            overloads = set_actuation.overloads
             self._muscle_entry = (next(iter(overloads.values())).entry_point
-                                  if len(overloads) == 1 else kernel)
+                                  if len(overloads) == 1 else set_actuation)
             return ok
         return self._muscle_entry(*args)
 

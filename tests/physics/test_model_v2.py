@@ -356,9 +356,9 @@ def test_a_batch_equals_separate_runs_with_masses_pins_and_actuation(integrator)
         np.testing.assert_array_equal(batch.v[i], sim.v[0])
 
 
-def test_a_threaded_batch_sets_every_bodys_muscles_as_separate_batches_do():
-    # At B >= 256 set_actuation runs on threads, chunk by chunk: every body's rest lengths
-    # (and their inverses, which the steps use) bit for bit those of unthreaded batches.
+def test_a_threaded_batch_of_muscle_bodies_equals_unthreaded_batches():
+    # At B >= 256 the kernel runs on threads, chunk by chunk: every body's muscle rest lengths
+    # and positions bit for bit those of unthreaded batches.
     from msenv.physics.simulator import _PARALLEL_MIN_BODIES
 
     mask = np.ones((2, 1, 2), dtype=bool)
