@@ -494,15 +494,13 @@ class Simulator:
         """Set the velocities in m/s of `particles` (an index array, as `centroid` takes) to
         (B, H, 3) or (H, 3) `velocities` (checked as `sim.v`'s), the others' left as they are:
         how an actuator drives held particles without copying and checking every velocity."""
-        if not (isinstance(particles, np.ndarray) and particles.dtype == np.int64
-                and particles.ndim == 1):
-            particles = self._particle_indices(particles)
+        particles = self._indices(particles)
         array = self._state_array("velocities", velocities, n=particles.shape[0])
         try:
             self._v[particles] = array.transpose(1, 2, 0)
-        except IndexError as error:
-            raise ValueError(f"particles must index the {self.body.num_particles} "
-                             f"particles: {error}") from None
+        except IndexError:  # out of range: the error that names it
+            self._particle_indices(particles)
+            raise
 
     @property
     def unstable(self) -> np.ndarray:
@@ -672,17 +670,22 @@ class Simulator:
     def _mean(self, flat, particles) -> np.ndarray:
         """(B, 3) mean of the flat storage `flat` over `particles` (None: all), in one
         compiled pass (tasks ask a few times a step)."""
-        if particles is None:
-            particles = self._all_particles
-        elif not (isinstance(particles, np.ndarray) and particles.dtype == np.int64
-                  and particles.ndim == 1):
-            particles = self._particle_indices(particles)
+        particles = self._all_particles if particles is None else self._indices(particles)
         out = np.empty((3, self.num_envs))
         if not compiled_call(kernels.centroid, flat, self._stride, self._chunks, particles, out):
             # Negative indices (numpy's from the end) or an error naming what is wrong.
             compiled_call(kernels.centroid, flat, self._stride, self._chunks,
                           self._particle_indices(particles), out)
         return out.T
+
+    def _indices(self, particles) -> np.ndarray:
+        """`particles` as a (K,) int64 array: as it is if it is one (the tasks' and actuators'
+        arrays, every step), else through _particle_indices; a fast path's out-of-range
+        index is for the caller's compiled call or numpy to find."""
+        if (isinstance(particles, np.ndarray) and particles.dtype == np.int64
+                and particles.ndim == 1):
+            return particles
+        return self._particle_indices(particles)
 
     def _particle_indices(self, particles) -> np.ndarray:
         """(K,) int64 indices in [0, N) of `particles` as numpy indexes an (N,) array (ints,

@@ -420,10 +420,10 @@ def test_the_kernel_compiled_ahead_is_the_one_a_step_calls():
 
 @pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
 def test_a_scenes_helper_begun_at_its_building_compiles_its_share_of_the_first_step(tmp_path):
-    # A fresh numba cache: building a scene begins a helper (msenv.physics.precompile), one for
-    # its kernel's types however many scenes of them are built, none for a single body; it
-    # compiles edge_walk and the kernel into the cache, and a later process's first step of the
-    # scene then compiles only face_walk and add_contact.
+    # A fresh numba cache: building a scene begins a helper (msenv.physics.precompile), one per
+    # kernel function however many simulators of it are built (a later scene or body of the
+    # same integrator begins none); it compiles edge_walk and the kernel into the cache, and a
+    # later process's first step of the scene then compiles only face_walk and add_contact.
     import os
     import subprocess
     import sys

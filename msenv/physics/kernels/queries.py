@@ -99,11 +99,11 @@ def centroid(a, nb, chunks, particles, out):
     none is given."""
     n = a.shape[0] // (3 * nb)
     k = particles.shape[0]
+    if k == 0:
+        return False
     for j in range(k):
         if not 0 <= particles[j] < n:
             return False
-    if k == 0:
-        return False
     scale = 1.0 / k
     for ch in range(chunks.shape[0] - 1):
         b0 = chunks[ch]
