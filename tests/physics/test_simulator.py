@@ -50,6 +50,36 @@ def test_threaded_batch_equals_separate_simulations():
         np.testing.assert_allclose(batch.x[b], sim.x[0], rtol=0, atol=1e-12)
 
 
+def test_a_threaded_batch_of_larger_bodies_in_longer_chunks_equals_separate_simulations():
+    """A 64-segment rope (65 particles) at B = 1024 steps in chunks of _CHUNK_MIN = 128
+    bodies (a scene of bodies that collide, or a body too large for the caches, would get 64):
+    bodies at a chunk's start and end and in the last chunk step as simulations of their own."""
+    from msenv.physics.simulator import _CHUNK_MIN
+
+    rope = Body.rope(1.0, 64, origin=(0.0, 1.5, 0.0)).with_pinned([0])
+    batch = Simulator(rope, num_envs=1024)
+    assert set(np.diff(batch._chunks)) == {_CHUNK_MIN} == {128}
+    start = batch.x.copy()
+    start[:, 1:, 2] += np.random.default_rng(3).uniform(-0.2, 0.2, 1024)[:, None]
+    batch.x = start
+    picked = [0, 127, 128, 1023]
+    singles = [Simulator(rope) for _ in picked]
+    for i, sim in zip(picked, singles):
+        sim.x = start[i:i + 1]
+    for _ in range(20):
+        batch.step(10)
+        for sim in singles:
+            sim.step(10)
+    assert batch.x[:, -1, 1].max() < 1.45  # every rope has swung down from level
+    for i, sim in zip(picked, singles):
+        np.testing.assert_array_equal(batch.x[i], sim.x[0])
+        np.testing.assert_array_equal(batch.v[i], sim.v[0])
+    cloth = Body.cloth(1.0, 1.0, 32, 32, origin=(0.0, 1.5, 0.0))
+    assert set(np.diff(Simulator(cloth, num_envs=1024)._chunks)) == {64}
+    scene = Body.combine(Body.cube(resolution=2), Body.cube(resolution=2).translated((0, 2, 0)))
+    assert set(np.diff(Simulator(scene, num_envs=1024)._chunks)) == {64}
+
+
 def test_external_force_accelerates_the_centroid():
     params = PhysicsParams(gravity=0.0, drag=0.0, mass=0.5)
     sim = Simulator(Body.cube().translated((0.0, 5.0, 0.0)), params, num_envs=2)
