@@ -30,13 +30,15 @@ STATE_LIMIT = POSITION_LIMIT
 # overlap checks between rows of one array), yet a small body's chunk stays in the core's L2
 # over all substeps: 256 cubes of 8 particles measured best at B = 4096 on two threads. Larger
 # bodies overflow L2 at any useful chunk, and there the loops' length wins: a chunk of at
-# least _CHUNK_MIN bodies (128 beat 64 for every body of 18 to 193 particles), unless
-# _CHUNK_MIN of them would overflow the shared L3 as well (a 32 x 32 cloth's 1,089 particles
-# ran slower in chunks of 128 than of 64), or the bodies collide: the contact stage tests a
-# pair of parts once for a chunk, and evaluates it in every env of the chunk where it touches
-# in one, so a longer chunk of envs that have drifted apart evaluates more pairs that touch in
-# few of them (Carrier's native env ran slower in chunks of 128 than of 64). Those get
-# _CHUNK_LARGE_MIN.
+# least _CHUNK_MIN bodies (128 was no slower than 64 or the L2 rule's 72-104 for any body of
+# 18 to 193 particles, and faster for most), unless a state array of _CHUNK_MIN of them would
+# exceed _CHUNK_L3_FLOATS (1 MiB: with the chunk's other arrays, on both cores, more than the
+# shared L3 serves well; a 32 x 32 cloth of 1,089 particles ran slower in chunks of 128 than
+# of 64, nothing between 193 and 1,089 particles was measured), or the bodies collide: the
+# contact stage tests a pair of parts once for a chunk, and evaluates it in every env of the
+# chunk where it touches in one, so a longer chunk of envs that have drifted apart evaluates
+# more pairs that touch in few of them (Carrier's native env ran slower in chunks of 128 than
+# of 64). Those get _CHUNK_LARGE_MIN.
 _CHUNK_FLOATS = 6144
 _CHUNK_MIN = 128
 _CHUNK_L3_FLOATS = 1 << 17
@@ -218,7 +220,8 @@ class Simulator:
         self._work = zeros(kernels.NUM_WORK, n * 3 * p)
         self._spr = zeros(4 * s * p)
         self._scratch = zeros(kernels.NUM_SCRATCH * p)
-        least = (_CHUNK_MIN if _CHUNK_MIN * 3 * n <= _CHUNK_L3_FLOATS and body.num_components == 1
+        # count: the body's components (above); a single body has no contact stage
+        least = (_CHUNK_MIN if _CHUNK_MIN * 3 * n <= _CHUNK_L3_FLOATS and count == 1
                  else _CHUNK_LARGE_MIN)
         chunk = max(least, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES

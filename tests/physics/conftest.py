@@ -39,19 +39,22 @@ def assert_force_is_minus_the_energy_gradient(sim, x, force, energy):
     assert np.abs(force.sum(axis=0)).max() < 1e-9 * np.abs(force).max()
 
 
-def assert_batch_equals_runs_alone(body, params, start, calls, substeps):
-    """A batch of len(start) bodies started at positions `start` ((B, N, 3)) and the same
-    bodies each simulated alone, `calls` steps of `substeps`: equal bit for bit."""
+def assert_batch_equals_runs_alone(body, params, start, calls, substeps, picked=None):
+    """A batch of len(start) bodies started at positions `start` ((B, N, 3)) and the bodies
+    `picked` (all by default) each simulated alone, `calls` steps of `substeps`: equal bit for
+    bit. Returns the batch's Simulator."""
     batch = Simulator(body, params, num_envs=len(start))
     batch.x = start
-    singles = [Simulator(body, params) for _ in range(len(start))]
-    for i, sim in enumerate(singles):
+    picked = range(len(start)) if picked is None else picked
+    singles = [Simulator(body, params) for _ in picked]
+    for i, sim in zip(picked, singles):
         sim.x = start[i:i + 1]
     for _ in range(calls):
         batch.step(substeps)
         for sim in singles:
             sim.step(substeps)
     assert not batch.unstable.any()  # frozen bodies would be trivially equal
-    for i, sim in enumerate(singles):
+    for i, sim in zip(picked, singles):
         np.testing.assert_array_equal(batch.x[i], sim.x[0])
         np.testing.assert_array_equal(batch.v[i], sim.v[0])
+    return batch

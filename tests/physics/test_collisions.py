@@ -205,21 +205,11 @@ def test_a_threaded_batch_of_colliding_scenes_equals_separate_runs():
     of envs; envs at a chunk's start, middle and end step as runs of their own."""
     b = 256
     offsets = np.random.default_rng(5).uniform(-0.3, 0.3, b)
-    batch = Simulator(stack().body, num_envs=b)
-    start = batch.x.copy()
+    start = np.repeat(stack().x, b, axis=0)
     start[:, 8:, 0] += offsets[:, None]
-    batch.x = start
-    picked = [0, 7, 100, 255]
-    singles = [Simulator(stack().body) for _ in picked]
-    for i, sim in zip(picked, singles):
-        sim.x = start[i:i + 1]
-    for _ in range(50):
-        batch.step(20)
-        for sim in singles:
-            sim.step(20)
+    batch = assert_batch_equals_runs_alone(stack().body, PhysicsParams(), start, 50, 20,
+                                           picked=[0, 7, 100, 255])
     assert batch.x[:, 8:, 1].min() > 0.95  # every top cube landed on its bottom cube
-    for i, sim in zip(picked, singles):
-        np.testing.assert_array_equal(batch.x[i], sim.x[0])
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)

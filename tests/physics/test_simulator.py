@@ -5,7 +5,7 @@ import pytest
 
 from msenv.physics import INTEGRATORS, Body, PhysicsParams, Simulator, precompile
 
-from .conftest import perturbed_cube
+from .conftest import assert_batch_equals_runs_alone, perturbed_cube
 
 
 def run_batch_and_singles(integrator, num_envs, picked, steps=200, substeps=5):
@@ -52,32 +52,31 @@ def test_threaded_batch_equals_separate_simulations():
 
 def test_a_threaded_batch_of_larger_bodies_in_longer_chunks_equals_separate_simulations():
     """A 64-segment rope (65 particles) at B = 1024 steps in chunks of _CHUNK_MIN = 128
-    bodies (a scene of bodies that collide, or a body too large for the caches, would get 64):
-    bodies at a chunk's start and end and in the last chunk step as simulations of their own."""
-    from msenv.physics.simulator import _CHUNK_MIN
+    bodies (a scene of bodies that collide, or a body too large for the caches, gets 64; on
+    a machine of other than 1, 2, 4 or 8 threads the chunks are shared out to fit): bodies at
+    a chunk's start and end and in the last chunk step as simulations of their own."""
+    import numba
+
+    from msenv.physics.simulator import _CHUNK_MIN, _chunk_bounds
+
+    def chunks(body, size):
+        return (Simulator(body, num_envs=1024)._chunks.tolist(),
+                _chunk_bounds(1024, size, numba.get_num_threads()).tolist())
 
     rope = Body.rope(1.0, 64, origin=(0.0, 1.5, 0.0)).with_pinned([0])
-    batch = Simulator(rope, num_envs=1024)
-    assert set(np.diff(batch._chunks)) == {_CHUNK_MIN} == {128}
-    start = batch.x.copy()
+    assert _CHUNK_MIN == 128
+    actual, expected = chunks(rope, 128)
+    assert actual == expected
+    start = np.repeat(rope.positions[None], 1024, axis=0)
     start[:, 1:, 2] += np.random.default_rng(3).uniform(-0.2, 0.2, 1024)[:, None]
-    batch.x = start
-    picked = [0, 127, 128, 1023]
-    singles = [Simulator(rope) for _ in picked]
-    for i, sim in zip(picked, singles):
-        sim.x = start[i:i + 1]
-    for _ in range(20):
-        batch.step(10)
-        for sim in singles:
-            sim.step(10)
+    batch = assert_batch_equals_runs_alone(rope, PhysicsParams(), start, 20, 10,
+                                           picked=[0, 127, 128, 1023])
     assert batch.x[:, -1, 1].max() < 1.45  # every rope has swung down from level
-    for i, sim in zip(picked, singles):
-        np.testing.assert_array_equal(batch.x[i], sim.x[0])
-        np.testing.assert_array_equal(batch.v[i], sim.v[0])
     cloth = Body.cloth(1.0, 1.0, 32, 32, origin=(0.0, 1.5, 0.0))
-    assert set(np.diff(Simulator(cloth, num_envs=1024)._chunks)) == {64}
     scene = Body.combine(Body.cube(resolution=2), Body.cube(resolution=2).translated((0, 2, 0)))
-    assert set(np.diff(Simulator(scene, num_envs=1024)._chunks)) == {64}
+    for body in (cloth, scene):
+        actual, expected = chunks(body, 64)
+        assert actual == expected
 
 
 def test_external_force_accelerates_the_centroid():
