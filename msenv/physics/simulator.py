@@ -220,9 +220,9 @@ class Simulator:
         self._work = zeros(kernels.NUM_WORK, n * 3 * p)
         self._spr = zeros(4 * s * p)
         self._scratch = zeros(kernels.NUM_SCRATCH * p)
-        # count: the body's components (above); a single body has no contact stage
-        least = (_CHUNK_MIN if _CHUNK_MIN * 3 * n <= _CHUNK_L3_FLOATS and count == 1
-                 else _CHUNK_LARGE_MIN)
+        alone = count == 1  # one component: no contact stage (its buffer, below)
+        fits = _CHUNK_MIN * 3 * n <= _CHUNK_L3_FLOATS
+        least = _CHUNK_MIN if alone and fits else _CHUNK_LARGE_MIN
         chunk = max(least, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
