@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 import itertools
 
 import numba
@@ -60,6 +61,41 @@ def _chunk_bounds(num_bodies: int, chunk: int, threads: int) -> np.ndarray:
     bounds = np.rint(np.linspace(0.0, num_bodies, count + 1) / 8.0).astype(np.int64) * 8
     bounds[-1] = num_bodies
     return np.unique(np.minimum(bounds, num_bodies))
+
+
+def _local_order(items: np.ndarray) -> np.ndarray:
+    """A permutation of `items` ((S, k) particle numbers: springs or fold elements) that
+    visits them in order of their highest particle, as far as it can while keeping each
+    particle's items in their given order: the forces on a particle are then summed in the
+    same order, bit for bit, while a pass over the items sweeps the particles once. A cloth
+    lists its springs (and folds) family by family, each family sweeping the whole sheet:
+    with a chunk's state beyond the core's L2, every sweep streamed it again from L3.
+
+    Kahn's topological sort of the chains of each particle's items, the ready item with the
+    lowest (highest particle, lowest particle, number) first."""
+    count = len(items)
+    successors: list[list[int]] = [[] for _ in range(count)]
+    waiting = [0] * count
+    last: dict[int, int] = {}
+    for s in range(count):
+        for q in set(items[s].tolist()):
+            if q in last:
+                successors[last[q]].append(s)
+                waiting[s] += 1
+            last[q] = s
+    keys = [(int(hi), int(lo), s) for s, (hi, lo) in
+            enumerate(zip(items.max(axis=1), items.min(axis=1)))] if count else []
+    ready = [keys[s] for s in range(count) if waiting[s] == 0]
+    heapq.heapify(ready)
+    order = []
+    while ready:
+        s = heapq.heappop(ready)[2]
+        order.append(s)
+        for t in successors[s]:
+            waiting[t] -= 1
+            if waiting[t] == 0:
+                heapq.heappush(ready, keys[t])
+    return np.array(order, dtype=np.int64)
 
 
 _PLACEMENT_STEP = 448
@@ -137,11 +173,13 @@ class Simulator:
         # rest lengths are per body: `_order` maps its spring numbers to the body's.
         weights = body.muscle_weights()
         actuated = weights.any(axis=1)
-        self._order = np.concatenate([np.flatnonzero(~actuated), np.flatnonzero(actuated)])
+        passive = np.flatnonzero(~actuated)
+        passive = passive[_local_order(self._springs[passive])]
+        self._order = np.concatenate([passive, np.flatnonzero(actuated)])
         self._muscle_springs = np.flatnonzero(actuated)
         self._muscle_weights = np.ascontiguousarray(weights[actuated])  # (S_a, A)
         self._muscle_rest0 = np.ascontiguousarray(self._rest[actuated])
-        passive = self._rest[~actuated]
+        passive = self._rest[passive]
         self._free = (~body.pinned).astype(np.float64)
         self._particle_scale = body.particle_masses
         # Contact: the outer faces as outward triangles and the particles, component by
@@ -250,8 +288,9 @@ class Simulator:
         self._hinges = np.array(body.rod_hinges, dtype=np.int64)
         hinge_stiffness = (np.array(body.rod_hinge_stiffness, dtype=np.float64)
                            if body.num_hinges else np.zeros((0, 0)))
-        self._dihedrals = np.array(body.dihedral_elements, dtype=np.int64)
-        dihedral_stiffness = (np.array(body.dihedral_stiffness, dtype=np.float64)
+        folds = _local_order(body.dihedral_elements)
+        self._dihedrals = np.array(body.dihedral_elements[folds], dtype=np.int64)
+        dihedral_stiffness = (np.array(body.dihedral_stiffness[folds], dtype=np.float64)
                               if len(self._dihedrals) else np.zeros((0, 0)))
         # The strain-limited springs that can move (not both ends pinned) and their longest
         # lengths (stages/strain_limit.py), or a 2-D empty array for a body without, which
@@ -780,8 +819,8 @@ class Simulator:
     def dihedral_angles(self) -> np.ndarray:
         """(B, D) the fold of every dihedral element in rad (kernels/stages/dihedral.py): a
         rod's twist between two consecutive segments' material frames, a cloth's bending
-        angle across an interior grid line."""
-        e = self._dihedrals
+        angle across an interior grid line; in the body's order, not the kernel's."""
+        e = self.body.dihedral_elements
         x = self._x
         p1, p4 = x[e[:, 0]], x[e[:, 5]]  # (D, 3, B)
         p2 = 0.5 * (x[e[:, 1]] + x[e[:, 2]])
@@ -795,7 +834,7 @@ class Simulator:
     def dihedral_energy(self) -> np.ndarray:
         """(B,) the dihedral elements' energy K phi^2 in J (a rod's twist, a cloth's
         bending); 0 without."""
-        if not len(self._dihedrals):
+        if not self.body.num_dihedrals:
             return np.zeros(self.num_envs)
         angles = self.dihedral_angles()
         return (self.body.dihedral_stiffness[None] * angles * angles).sum(axis=1)

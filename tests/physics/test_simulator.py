@@ -79,6 +79,66 @@ def test_a_threaded_batch_of_larger_bodies_in_longer_chunks_equals_separate_simu
         assert actual == expected
 
 
+def test_the_kernels_spring_and_fold_order_sweeps_the_particles_keeping_each_ones_order():
+    """_local_order: a permutation that keeps every particle's springs (and folds) in the
+    body's order, and sweeps a cloth's particles once: the springs near one in the order
+    stay within a few grid rows (a fold spans two), where the body lists them family by
+    family, each family across the whole sheet."""
+    from msenv.physics.simulator import _local_order
+
+    cloth = Body.cloth(1.0, 1.0, 24, 24, bending_stiffness=1e-3)
+    row = 25  # particles per grid row
+    for items in (cloth.springs, cloth.dihedral_elements):
+        order = _local_order(items)
+        assert sorted(order.tolist()) == list(range(len(items)))
+        for q in range(cloth.num_particles):
+            mine = [s for s in order.tolist() if q in items[s]]
+            assert mine == sorted(mine)  # the body's order, particle by particle
+
+        def spread(sequence):  # how far behind the sweep's front an item reaches
+            front = np.maximum.accumulate(items[sequence].max(axis=1))
+            return int((front - items[sequence].min(axis=1)).max())
+
+        assert spread(order) <= 8 * row < 3 * 8 * row < spread(np.arange(len(items)))
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_the_kernels_spring_and_fold_order_steps_bit_for_bit_as_the_bodys(integrator,
+                                                                         monkeypatch):
+    """The Simulator hands the kernel its springs and folds in _local_order: the forces on
+    each particle are summed in the same order, so a cloth with folds and a body of
+    muscles step exactly as in the body's order (_local_order made the identity)."""
+    import msenv.physics.simulator as simulator
+
+    cloth = Body.cloth(0.5, 0.5, 5, 5, origin=(0.0, 0.05, 0.0),
+                       bending_stiffness=1e-3).with_pinned([0, 5])
+    actuated = np.ones((3, 1, 2), dtype=bool)
+    actuated[1, 0, 0] = False  # passive springs as well as muscles
+    muscles = Body.from_voxels(np.ones((3, 1, 2), dtype=bool), cell_size=0.5,
+                               actuated=actuated)
+    rng = np.random.default_rng(11)
+    for body, params in (
+            (cloth, PhysicsParams(mass=0.01, k_regular=500.0, k_face=100.0, dt=2e-4,
+                                  integrator=integrator, stiffness_damping=1e-3)),
+            (muscles, PhysicsParams(integrator=integrator, dt=1e-3))):
+        start = body.positions + 0.02 * rng.standard_normal((9, body.num_particles, 3))
+        sims = []
+        for order in (simulator._local_order, lambda items: np.arange(len(items))):
+            monkeypatch.setattr(simulator, "_local_order", order)
+            sim = Simulator(body, params, num_envs=9)
+            sim.x = start
+            sims.append(sim)
+        assert not np.array_equal(sims[0]._kernel_args[2][0], body.springs)  # reordered
+        for _ in range(10):
+            for sim in sims:
+                if body.num_actuators:
+                    sim.set_actuation(np.sin(0.3 * sim.time[:, None] + np.arange(
+                        body.num_actuators)))
+                sim.step(20)
+        assert np.isfinite(sims[0].x).all()
+        assert np.array_equal(sims[0].x, sims[1].x) and np.array_equal(sims[0].v, sims[1].v)
+
+
 def test_external_force_accelerates_the_centroid():
     params = PhysicsParams(gravity=0.0, drag=0.0, mass=0.5)
     sim = Simulator(Body.cube().translated((0.0, 5.0, 0.0)), params, num_envs=2)
