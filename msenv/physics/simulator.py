@@ -69,7 +69,7 @@ def _local_order(items: np.ndarray) -> np.ndarray:
     particle's items in their given order: the forces on a particle are then summed in the
     same order, bit for bit, while a pass over the items sweeps the particles once. A cloth
     lists its springs (and folds) family by family, each family sweeping the whole sheet:
-    with a chunk's state beyond the core's L2, every sweep streamed it again from L3.
+    with a chunk's state beyond the core's L2, every sweep would stream it again from L3.
 
     Kahn's topological sort of the chains of each particle's items, the ready item with the
     lowest (highest particle, lowest particle, number) first."""
@@ -175,11 +175,11 @@ class Simulator:
         actuated = weights.any(axis=1)
         passive = np.flatnonzero(~actuated)
         passive = passive[_local_order(self._springs[passive])]
-        self._order = np.concatenate([passive, np.flatnonzero(actuated)])
+        self._order = np.concatenate([passive, np.flatnonzero(actuated)])  # muscles last
         self._muscle_springs = np.flatnonzero(actuated)
         self._muscle_weights = np.ascontiguousarray(weights[actuated])  # (S_a, A)
         self._muscle_rest0 = np.ascontiguousarray(self._rest[actuated])
-        passive = self._rest[passive]
+        passive_rest = self._rest[passive]
         self._free = (~body.pinned).astype(np.float64)
         self._particle_scale = body.particle_masses
         # Contact: the outer faces as outward triangles and the particles, component by
@@ -302,7 +302,8 @@ class Simulator:
         max_lengths = ((1.0 + limits[chosen]) * self._rest[chosen] if chosen.size
                        else np.zeros((0, 0)))
         topology = (np.ascontiguousarray(self._springs[self._order]),
-                    np.ascontiguousarray(self._types[self._order]), passive, 1.0 / passive,
+                    np.ascontiguousarray(self._types[self._order]), passive_rest,
+                    1.0 / passive_rest,
                     self._free, np.arange(n), self._triangles, self._triangle_start,
                     self._members, self._member_start, self._edges, self._edge_start,
                     self._nodes, self._node_start, self._hinges, hinge_stiffness,

@@ -91,9 +91,15 @@ def test_the_kernels_spring_and_fold_order_sweeps_the_particles_keeping_each_one
     for items in (cloth.springs, cloth.dihedral_elements):
         order = _local_order(items)
         assert sorted(order.tolist()) == list(range(len(items)))
-        for q in range(cloth.num_particles):
-            mine = [s for s in order.tolist() if q in items[s]]
-            assert mine == sorted(mine)  # the body's order, particle by particle
+        # Each particle's items, in the kernel's order, come in the body's order.
+        position = np.empty_like(order)
+        position[order] = np.arange(len(order))
+        owner = np.repeat(np.arange(len(items)), items.shape[1])
+        particle = items.ravel()
+        by_particle = np.lexsort((position[owner], particle))
+        same = particle[by_particle][1:] == particle[by_particle][:-1]
+        assert same.sum() > len(items)  # the particles' items, compared pair by pair
+        assert (np.diff(owner[by_particle])[same] >= 0).all()
 
         def spread(sequence):  # how far behind the sweep's front an item reaches
             front = np.maximum.accumulate(items[sequence].max(axis=1))
@@ -113,22 +119,26 @@ def test_the_kernels_spring_and_fold_order_steps_bit_for_bit_as_the_bodys(integr
     cloth = Body.cloth(0.5, 0.5, 5, 5, origin=(0.0, 0.05, 0.0),
                        bending_stiffness=1e-3).with_pinned([0, 5])
     actuated = np.ones((3, 1, 2), dtype=bool)
-    actuated[1, 0, 0] = False  # passive springs as well as muscles
+    actuated[1, 0, 0] = actuated[0, 0, 1] = False  # passive springs, which get reordered
     muscles = Body.from_voxels(np.ones((3, 1, 2), dtype=bool), cell_size=0.5,
                                actuated=actuated)
     rng = np.random.default_rng(11)
+    local_order = simulator._local_order
     for body, params in (
             (cloth, PhysicsParams(mass=0.01, k_regular=500.0, k_face=100.0, dt=2e-4,
                                   integrator=integrator, stiffness_damping=1e-3)),
             (muscles, PhysicsParams(integrator=integrator, dt=1e-3))):
         start = body.positions + 0.02 * rng.standard_normal((9, body.num_particles, 3))
         sims = []
-        for order in (simulator._local_order, lambda items: np.arange(len(items))):
+        for order in (local_order, lambda items: np.arange(len(items))):
             monkeypatch.setattr(simulator, "_local_order", order)
             sim = Simulator(body, params, num_envs=9)
             sim.x = start
             sims.append(sim)
-        assert not np.array_equal(sims[0]._kernel_args[2][0], body.springs)  # reordered
+        reordered, kept = sims[0]._kernel_args[2], sims[1]._kernel_args[2]
+        assert not np.array_equal(reordered[0], kept[0])  # the passive springs
+        if body.num_dihedrals:
+            assert not np.array_equal(reordered[16], kept[16])  # and the folds
         for _ in range(10):
             for sim in sims:
                 if body.num_actuators:
