@@ -14,7 +14,7 @@ from msenv.physics.kernels.layout import W_FORCE
 from msenv.physics.kernels.stages.contact import NUM_FUNCTIONS, SHEET, contact_signatures
 from msenv.physics.kernels.stages.contact import buffer_rows as contact_buffer_rows
 from msenv.physics.kernels.stages.contact import scene_trees as contact_trees
-from msenv.physics.kernels.stages.muscles import set_actuation
+from msenv.physics.kernels.stages.muscles import rest_lengths_now, set_actuation
 from msenv.physics.kernels.stages.strain_limit import STRAIN_LIMITED
 from msenv.physics.params import RANGES, PhysicsParams, check_integer, check_range
 
@@ -245,6 +245,7 @@ class Simulator:
         self._base_mass = np.ones((b, n))  # what set_mass set, before the relative masses
         self._actuation = np.zeros((body.num_actuators, b))  # (A, B): the kernel's order
         self._muscle_entry = None
+        self._muscles_stale = False  # set_actuation since the kernel last set the rest lengths
         self._flat_muscle_rest = self._store_muscle_rest.reshape(-1)
         self._flat_muscle_inv_rest = self._store_muscle_inv_rest.reshape(-1)
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
@@ -277,9 +278,12 @@ class Simulator:
         self._flat_x, self._flat_v = self._store_x.reshape(-1), self._store_v.reshape(-1)
         self._all_particles = np.arange(n, dtype=np.int64)
         state = (self._flat_x, self._flat_v, self._store_ext.reshape(-1))
+        # The muscles' rest lengths (3, 4) are set by the kernel from their actuation (5),
+        # weights (6) and lengths at rest (7) at the start of each call.
         bodies = (self._store_mass.reshape(-1), self._store_inv_mass.reshape(-1),
                   self._store_k.reshape(-1), self._store_muscle_rest.reshape(-1),
-                  self._store_muscle_inv_rest.reshape(-1))
+                  self._store_muscle_inv_rest.reshape(-1), self._actuation,
+                  self._muscle_weights, self._muscle_rest0)
         # A body with rod hinges gets their (H,) bending constants; one without, a 2-D empty
         # array, by whose type its kernels leave the bending stage out (stages/bending.py).
         # Copies (np.array), never the body's read-only arrays: numba types an array's
@@ -394,6 +398,7 @@ class Simulator:
         prm[kernels.CONTACT_MU] = params.contact_friction
         prm[kernels.CONTACT_BAND] = self._contact_band
         prm[kernels.CONTACT_MARGIN] = self._contact_margin
+        prm[kernels.MUSCLE_STRENGTH] = params.muscle_strength
         self._update_muscles()  # muscle_strength may have changed
 
     def _per_body(self, name: str, value) -> np.ndarray:
@@ -475,27 +480,27 @@ class Simulator:
             if a.shape != shape:
                 raise ValueError(f"actuation must have shape {shape}, got {a.shape}")
             a = np.ascontiguousarray(a, dtype=np.float64)
-        if not self._update_muscles(a):
-            raise ValueError("actuation must be in [-1, 1] (and finite)")
-
-    def _update_muscles(self, new=None) -> bool:
-        """Store the (B, A) C-ordered actuation `new` (None: keep the current one) and set the
-        actuated springs' rest lengths from it; False if it is out of range (then nothing
-        changed). Compiled and called directly, as the kernel is: it runs every step of a
-        muscle task."""
-        if self._muscle_rest0.size == 0:
-            return True
-        args = (np.ascontiguousarray(self._actuation.T) if new is None else new,
-                self._actuation, self._muscle_weights, self._muscle_rest0,
-                self._params.muscle_strength, self._stride, self._flat_muscle_rest,
-                self._flat_muscle_inv_rest)
         if self._muscle_entry is None:
-            ok = compiled_call(set_actuation, *args)
+            ok = compiled_call(set_actuation, a, self._actuation)
             overloads = set_actuation.overloads
             self._muscle_entry = (next(iter(overloads.values())).entry_point
                                   if len(overloads) == 1 else set_actuation)
-            return ok
-        return self._muscle_entry(*args)
+        else:
+            ok = self._muscle_entry(a, self._actuation)
+        if not ok:
+            raise ValueError("actuation must be in [-1, 1] (and finite)")
+        self._muscles_stale = True  # until the kernel's next call, or a query, sets them
+
+    def _update_muscles(self) -> None:
+        """The actuated springs' rest lengths from the current actuation, now (the kernel
+        sets them at each call; a query between calls, a reset or a new muscle_strength
+        needs them before)."""
+        self._muscles_stale = False
+        if self._muscle_rest0.size == 0:
+            return
+        compiled_call(rest_lengths_now, self._actuation, self._muscle_weights,
+                      self._muscle_rest0, self._params.muscle_strength, self._stride,
+                      self._flat_muscle_rest, self._flat_muscle_inv_rest)
 
     @property
     def actuation(self) -> np.ndarray:
@@ -504,6 +509,8 @@ class Simulator:
 
     def rest_lengths(self) -> np.ndarray:
         """(B, S) every spring's current rest length in m (the muscles' as actuated)."""
+        if self._muscles_stale:
+            self._update_muscles()
         rest = np.repeat(self._rest[None], self.num_envs, axis=0)
         rest[:, self._muscle_springs] = self._muscle_rest.T
         return rest
@@ -600,7 +607,7 @@ class Simulator:
         self._contact[:, selected] = 0.0
         if self._actuation.shape[0]:
             self._actuation[:, selected] = 0.0
-            self._update_muscles()
+            self._muscles_stale = True
 
     # ------------------------------------------------------------------------------- stepping
     def step(self, substeps: int = 1, forces=None) -> None:
@@ -620,6 +627,7 @@ class Simulator:
             self._ext[...] = self._force_array(forces)
             self._ext_is_zero = False
         self._call_kernel(substeps)
+        self._muscles_stale = False  # the call set the rest lengths
         self._last_substeps = substeps
 
     def _force_array(self, forces) -> np.ndarray:

@@ -46,13 +46,13 @@ def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
 
 def test_kernels_called_only_from_kernels_compile_no_wrappers_for_python():
     # The wrappers unbox every array of the tuple arguments: code compiled at every cold start
-    # and never run. Python calls the chunk kernels and set_actuation only.
+    # and never run. Python calls the chunk kernels, set_actuation and rest_lengths_now only.
     from numba.core.registry import CPUDispatcher
 
     from msenv.physics.kernels import health
     from msenv.physics.kernels.stages import bending, dihedral, muscles
 
-    entries = {"set_actuation", *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
+    entries = {"set_actuation", "rest_lengths_now", *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
                *(f.py_func.__name__ for _, f in kernels.SCHEMES.values())}
     inner = [f for module in (integrators, health, base, bending, contact, dihedral, floor,
                               muscles, springs)

@@ -209,6 +209,12 @@ def test_a_spring_shared_by_two_muscles_takes_the_mean_of_their_actuations():
     assert shared.size == 4 + 2  # the shared face's four edges and two diagonals
     np.testing.assert_allclose(sim.rest_lengths()[0, shared],
                                body.rest_lengths[shared] * (1 + 0.4 * 0.25))
+    # The kernel sets the rest lengths it steps with from the actuation itself, at each call:
+    # the same numbers as the query's before the step, whatever the query left behind.
+    before = sim.rest_lengths()
+    sim._muscle_rest[...] = 1.0
+    sim.step(1)
+    np.testing.assert_array_equal(sim.rest_lengths(), before)
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
@@ -400,6 +406,19 @@ def test_reset_relaxes_the_muscles():
     sim.reset()
     np.testing.assert_array_equal(sim.actuation, [[0.0]])
     np.testing.assert_array_equal(sim.rest_lengths()[0], sim.body.rest_lengths)
+    # After a step (whose call set the actuated lengths), resetting some bodies relaxes
+    # theirs alone, before the next step and through it.
+    body = sim.body
+    sim = Simulator(body, sim.params, num_envs=2)
+    sim.set_actuation([[1.0], [-1.0]])
+    sim.step(1)
+    contracted = sim.rest_lengths()[1]
+    assert (contracted < body.rest_lengths).all()
+    sim.reset(indices=[0])
+    for _ in range(2):
+        np.testing.assert_array_equal(sim.rest_lengths()[0], body.rest_lengths)
+        np.testing.assert_array_equal(sim.rest_lengths()[1], contracted)
+        sim.step(1)
 
 
 def test_free_space_is_free():

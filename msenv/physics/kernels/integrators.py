@@ -27,7 +27,8 @@ from numba import njit, prange, uint64
 from msenv.physics.kernels.health import freeze_failing, health_sums, restore_frozen
 from msenv.physics.kernels.layout import (C_NORMAL, C_PEAK, CG_ITER, CG_TOL, DAMPING, DISTINCT,
                                           DRAG, DT, FLOOR_C, FLOOR_K, GRAVITY, JIT, MAX_SPEED,
-                                          MAX_STRETCH, NUM_CONTACT, S_ALPHA, S_BB, S_BETA,
+                                          MAX_STRETCH, MUSCLE_STRENGTH, NUM_CONTACT,
+                                          S_ALPHA, S_BB, S_BETA,
                                           S_CONVERGED, S_FASTEST, S_HEALTH, S_NORMAL, S_PAP,
                                           S_RR, S_RR_NEW, S_STEP, S_STRETCH, STIFFNESS_DAMPING,
                                           W_ADIR, W_DIR, W_DV, W_FLOOR, W_FORCE, W_RES, W_V0,
@@ -40,7 +41,7 @@ from msenv.physics.kernels.stages.dihedral import dihedral_operator, dihedral_st
 from msenv.physics.kernels.stages.floor import (add_floor, apply_floor, contact_rows,
                                                 floor_jacobian, floor_normal,
                                                 floor_operator_diagonal, floor_parameters)
-from msenv.physics.kernels.stages.muscles import add_muscles
+from msenv.physics.kernels.stages.muscles import add_muscles, muscle_rest_lengths
 from msenv.physics.kernels.stages.springs import add_springs, spring_jacobians, spring_operator
 from msenv.physics.kernels.stages.strain_limit import strain_stage
 
@@ -363,9 +364,9 @@ def _implicit_substep(state, bodies, topology, prm, b0, b1, buffers):
 
 @njit(**INNER)
 def _begin_call(state, bodies, topology, prm, buffers, b0, b1):
-    """Before the substeps: each body's step (0 when frozen), the contact record cleared, the
-    state backed up, and the base force in work[W_FORCE] (where the explicit substep expects
-    it)."""
+    """Before the substeps: each body's step (0 when frozen), the muscles' rest lengths from
+    their actuation, the contact record cleared, the state backed up, and the base force in
+    work[W_FORCE] (where the explicit substep expects it)."""
     x, v, ext = state
     work, spr, scratch, contact, unstable, time = buffers[:6]
     nb = unstable.shape[0]
@@ -377,6 +378,8 @@ def _begin_call(state, bodies, topology, prm, buffers, b0, b1):
     vback = work[W_VBACK]
     for b in range(m):
         scratch[h + b] = 0.0 if unstable[o + b] else prm[DT]
+    muscle_rest_lengths(bodies[5], bodies[6], bodies[7], prm[MUSCLE_STRENGTH], nb, b0, b1,
+                        bodies[3], bodies[4])
     for r in range(NUM_CONTACT):
         base = row(r, nb, b0)
         for b in range(m):

@@ -56,8 +56,8 @@ from numba.core.compiler import CompilerBase, DefaultPassBuilder
 # The parameter table prm: the slot of each scalar (filled by Simulator._set_params).
 (GRAVITY, DRAG, DAMPING, FLOOR_K, FLOOR_C, FRICTION, FRICTION_V, MAX_STRETCH, DT, CG_TOL, CG_ITER,
  MAX_SPEED, STIFFNESS_DAMPING, CONTACT_K, CONTACT_C, CONTACT_MU, CONTACT_BAND,
- CONTACT_MARGIN) = range(18)
-NUM_PRM = 18
+ CONTACT_MARGIN, MUSCLE_STRENGTH) = range(19)
+NUM_PRM = 19
 
 # Rows of the work array (W, N * 3 * P).
 W_FORCE, W_X0, W_V0, W_XACC, W_VACC, W_XBACK, W_VBACK, W_RES, W_DIR, W_ADIR, W_DV, W_FLOOR = range(12)

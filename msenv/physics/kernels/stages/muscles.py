@@ -3,8 +3,9 @@ DiffTaichi's L0 (1 + a act)).
 
 An actuated spring follows the spring law of `springs` with its body's own current rest
 length L0 (1 + strength * a), a being the mean actuation of the actuated cells it belongs to
-(set between steps by Simulator.set_actuation, held over the substeps). With no actuated
-springs this stage costs nothing.
+(set between steps by Simulator.set_actuation, held over the substeps; the kernel sets the
+rest lengths from it at the start of each call). With no actuated springs this stage costs
+nothing.
 """
 
 from __future__ import annotations
@@ -26,16 +27,42 @@ def add_muscles(state, bodies, topology, prm, nb, b0, b1, f, scratch):
                   prm[STIFFNESS_DAMPING], nb, b0, b1)
 
 
-@njit(**JIT)
-def set_actuation(new, actuation, weights, rest0, strength, nb, out_rest, out_inv_rest):
-    """Check `new` (B, A) actuations against [-1, 1] (False, changing nothing, if one is out
-    of it or NaN), store them in `actuation` (A, B), and set the actuated springs' rest
-    lengths L0 (1 + strength * sum_a weights[s, a] actuation[a, b]) and their inverses in flat
-    (A_s, nb) rows; True.
+@njit(inline="always", **JIT)
+def muscle_rest_lengths(actuation, weights, rest0, strength, nb, b0, b1, out_rest,
+                        out_inv_rest):
+    """The actuated springs' rest lengths L0 (1 + strength * sum_a weights[s, a]
+    actuation[a, b]) and their inverses for bodies b0..b1, in flat (A_s, nb) rows.
 
-    weights: (A_s, A), each row the mean over the spring's actuated cells; rest0: (A_s,) m.
-    Each body's numbers depend on its own actuation only, summed in actuator order.
-    """
+    weights: (A_s, A), each row the mean over the spring's actuated cells; rest0: (A_s,) m;
+    actuation: (A, B). Each body's numbers depend on its own actuation only, summed in
+    actuator order. Every call of the kernel sets them for its chunk, before the substeps:
+    there the rows are about to be read, and a chunk's are its thread's, where a pass over
+    all bodies between steps wrote them from one core, out of cache, for the other's chunks
+    to fetch."""
+    num_actuators = actuation.shape[0]
+    m = uint64(b1 - b0)
+    o = uint64(b0)
+    for s in range(weights.shape[0]):
+        base = row(s, nb, b0)
+        for b in range(m):
+            out_rest[base + b] = 0.0
+        for a in range(num_actuators):
+            weight = weights[s, a]
+            if weight != 0.0:
+                for b in range(m):
+                    out_rest[base + b] += weight * actuation[a, o + b]
+        length0 = rest0[s]
+        for b in range(m):
+            length = length0 * (1.0 + strength * out_rest[base + b])
+            out_rest[base + b] = length
+            out_inv_rest[base + b] = 1.0 / length
+
+
+@njit(**JIT)
+def set_actuation(new, actuation):
+    """Check `new` (B, A) actuations against [-1, 1] (False, changing nothing, if one is out
+    of it or NaN) and store them in `actuation` (A, B); True. The kernel's next call sets
+    the rest lengths from them (muscle_rest_lengths)."""
     num_actuators, num_bodies = actuation.shape
     for b in range(num_bodies):
         for a in range(num_actuators):
@@ -44,19 +71,12 @@ def set_actuation(new, actuation, weights, rest0, strength, nb, out_rest, out_in
     for b in range(num_bodies):
         for a in range(num_actuators):
             actuation[a, b] = new[b, a]
-    m = uint64(num_bodies)
-    for s in range(weights.shape[0]):
-        base = row(s, nb, 0)
-        for b in range(m):
-            out_rest[base + b] = 0.0
-        for a in range(num_actuators):
-            weight = weights[s, a]
-            if weight != 0.0:
-                for b in range(m):
-                    out_rest[base + b] += weight * actuation[a, b]
-        length0 = rest0[s]
-        for b in range(m):
-            length = length0 * (1.0 + strength * out_rest[base + b])
-            out_rest[base + b] = length
-            out_inv_rest[base + b] = 1.0 / length
     return True
+
+
+@njit(**JIT)
+def rest_lengths_now(actuation, weights, rest0, strength, nb, out_rest, out_inv_rest):
+    """muscle_rest_lengths for every body, from Python (the rest lengths after a reset, a
+    parameter change, or for a query between set_actuation and the next step)."""
+    muscle_rest_lengths(actuation, weights, rest0, strength, nb, 0, actuation.shape[1],
+                        out_rest, out_inv_rest)
