@@ -245,7 +245,7 @@ class Simulator:
         self._base_mass = np.ones((b, n))  # what set_mass set, before the relative masses
         self._actuation = np.zeros((body.num_actuators, b))  # (A, B): the kernel's order
         self._muscle_entry = None
-        self._muscles_stale = False  # set_actuation since the kernel last set the rest lengths
+        self._muscles_stale = False  # set_actuation or reset since the rest lengths were set
         self._flat_muscle_rest = self._store_muscle_rest.reshape(-1)
         self._flat_muscle_inv_rest = self._store_muscle_inv_rest.reshape(-1)
         self._store_contact, self._contact = storage(kernels.NUM_CONTACT)
@@ -499,7 +499,7 @@ class Simulator:
         if self._muscle_rest0.size == 0:
             return
         compiled_call(rest_lengths_now, self._actuation, self._muscle_weights,
-                      self._muscle_rest0, self._params.muscle_strength, self._stride,
+                      self._muscle_rest0, self._prm[kernels.MUSCLE_STRENGTH], self._stride,
                       self._flat_muscle_rest, self._flat_muscle_inv_rest)
 
     @property

@@ -52,7 +52,8 @@ def test_kernels_called_only_from_kernels_compile_no_wrappers_for_python():
     from msenv.physics.kernels import health
     from msenv.physics.kernels.stages import bending, dihedral, muscles
 
-    entries = {"set_actuation", "rest_lengths_now", *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
+    entries = {"set_actuation", "rest_lengths_now",
+               *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
                *(f.py_func.__name__ for _, f in kernels.SCHEMES.values())}
     inner = [f for module in (integrators, health, base, bending, contact, dihedral, floor,
                               muscles, springs)

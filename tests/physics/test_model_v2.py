@@ -211,10 +211,11 @@ def test_a_spring_shared_by_two_muscles_takes_the_mean_of_their_actuations():
                                body.rest_lengths[shared] * (1 + 0.4 * 0.25))
     # The kernel sets the rest lengths it steps with from the actuation itself, at each call:
     # the same numbers as the query's before the step, whatever the query left behind.
-    before = sim.rest_lengths()
-    sim._muscle_rest[...] = 1.0
+    before, inverse = sim.rest_lengths(), sim._muscle_inv_rest.copy()
+    sim._muscle_rest[...] = sim._muscle_inv_rest[...] = 1.0
     sim.step(1)
     np.testing.assert_array_equal(sim.rest_lengths(), before)
+    np.testing.assert_array_equal(sim._muscle_inv_rest, inverse)
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
@@ -384,6 +385,9 @@ def test_a_threaded_batch_of_muscle_bodies_equals_unthreaded_batches():
             part.step(5)
         np.testing.assert_array_equal(
             threaded.rest_lengths(), np.concatenate([part.rest_lengths() for part in parts]))
+        stepped = threaded.rest_lengths()  # the kernel's, chunk by chunk
+        threaded._update_muscles()  # the same from Python, all bodies at once
+        np.testing.assert_array_equal(threaded.rest_lengths(), stepped)
     np.testing.assert_array_equal(threaded.x, np.concatenate([part.x for part in parts]))
 
 

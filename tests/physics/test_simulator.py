@@ -391,6 +391,29 @@ def test_a_copy_continues_exactly_as_the_original(how, integrator):
 
 
 @pytest.mark.parametrize("how", COPIES)
+def test_a_muscle_body_copied_between_set_actuation_and_step_continues_exactly(how):
+    """The rest lengths that set_actuation asks for are set by the kernel's next call: a copy
+    made in between, and a muscle_strength changed in between, step as the original."""
+    mask = np.ones((2, 1, 1), dtype=bool)
+    body = Body.from_voxels(mask, cell_size=0.5, actuated=mask)
+    actuation = np.array([[1.0, -0.5], [-1.0, 0.3], [0.2, 0.9]])
+    sims = []
+    for strength in (0.2, 0.4):
+        sim = Simulator(body, PhysicsParams(muscle_strength=strength), num_envs=3)
+        sim.set_actuation(actuation)
+        if strength == 0.2:
+            sim.update_params(muscle_strength=0.4)
+        sims.append(sim)
+    sims.append(_copy(how, sims[0]))
+    for sim in sims:
+        sim.step(30)
+    for sim in sims[1:]:
+        np.testing.assert_array_equal(sim.x, sims[0].x)
+        np.testing.assert_array_equal(sim.rest_lengths(), sims[0].rest_lengths())
+    assert not np.allclose(sims[0].rest_lengths(), body.rest_lengths)  # the muscles act
+
+
+@pytest.mark.parametrize("how", COPIES)
 def test_a_copy_is_independent_of_the_original(how):
     sim = perturbed_cube(PhysicsParams(), num_envs=2)
     copied = _copy(how, sim)

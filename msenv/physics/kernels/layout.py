@@ -9,10 +9,12 @@ for bit, and a division by zero gives inf/NaN (caught by the health check) inste
 
 The kernels take their arrays in four groups (tuples, which numba passes as their arrays):
     state    = (x, v, ext)                                    flat (N, 3, P): m, m/s, N
-    bodies   = (mass, inv_mass, k, muscle_rest, muscle_inv_rest)
+    bodies   = (mass, inv_mass, k, muscle_rest, muscle_inv_rest, actuation, weights, rest0)
                mass, inv_mass: flat (N, P) kg and 1/kg (0 for a pinned particle);
                k: flat (3, P) N/m by SpringType; muscle_rest, muscle_inv_rest: flat (A_s, P)
-               the current rest length (m) of each actuated spring and its inverse
+               the current rest length (m) of each actuated spring and its inverse, which
+               each call sets for its chunk (_begin_call) from actuation: (A, B) in [-1, 1],
+               weights: (A_s, A) and rest0: (A_s,) m (stages/muscles.py)
     topology = (springs, types, rest, inv_rest, free, particles, triangles, triangle_start,
                 members, member_start, edges, edge_start, nodes, node_start, hinges,
                 hinge_stiffness, dihedrals, dihedral_stiffness, limited, max_lengths)

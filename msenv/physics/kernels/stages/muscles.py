@@ -35,10 +35,8 @@ def muscle_rest_lengths(actuation, weights, rest0, strength, nb, b0, b1, out_res
 
     weights: (A_s, A), each row the mean over the spring's actuated cells; rest0: (A_s,) m;
     actuation: (A, B). Each body's numbers depend on its own actuation only, summed in
-    actuator order. Every call of the kernel sets them for its chunk, before the substeps:
-    there the rows are about to be read, and a chunk's are its thread's, where a pass over
-    all bodies between steps wrote them from one core, out of cache, for the other's chunks
-    to fetch."""
+    actuator order. Every call of the kernel sets them for its chunk, before the substeps,
+    so that each chunk's thread writes the rows it is about to read."""
     num_actuators = actuation.shape[0]
     m = uint64(b1 - b0)
     o = uint64(b0)
