@@ -31,15 +31,12 @@ STATE_LIMIT = POSITION_LIMIT
 # overlap checks between rows of one array), yet a small body's chunk stays in the core's L2
 # over all substeps: 256 cubes of 8 particles measured best at B = 4096 on two threads. Larger
 # bodies overflow L2 at any useful chunk, and there the loops' length wins: a chunk of at
-# least _CHUNK_MIN bodies (128 was no slower than 64 or the L2 rule's 72-104 for any body of
-# 18 to 193 particles, and faster for most), unless a state array of _CHUNK_MIN of them would
-# exceed _CHUNK_L3_FLOATS (1 MiB: with the chunk's other arrays, on both cores, more than the
-# shared L3 serves well; a 32 x 32 cloth of 1,089 particles ran slower in chunks of 128 than
-# of 64, nothing between 193 and 1,089 particles was measured), or the bodies collide: the
-# contact stage tests a pair of parts once for a chunk, and evaluates it in every env of the
-# chunk where it touches in one, so a longer chunk of envs that have drifted apart evaluates
-# more pairs that touch in few of them (Carrier's native env ran slower in chunks of 128 than
-# of 64). Those get _CHUNK_LARGE_MIN.
+# least _CHUNK_MIN bodies, unless a state array of _CHUNK_MIN of them would exceed
+# _CHUNK_L3_FLOATS (1 MiB: with the chunk's other arrays, on both cores, more than the shared
+# L3 serves well), or the bodies collide: the contact stage tests a pair of parts once for a
+# chunk, and evaluates it in every env of the chunk where it touches in one, so a longer chunk
+# of envs that have drifted apart evaluates more pairs that touch in few of them. Those get
+# _CHUNK_LARGE_MIN. (The measurements behind each size are in the git log and README.)
 _CHUNK_FLOATS = 6144
 _CHUNK_MIN = 128
 _CHUNK_L3_FLOATS = 1 << 17
@@ -84,7 +81,7 @@ def _local_order(items: np.ndarray) -> np.ndarray:
                 waiting[s] += 1
             last[q] = s
     keys = [(int(hi), int(lo), s) for s, (hi, lo) in
-            enumerate(zip(items.max(axis=1), items.min(axis=1)))] if count else []
+            enumerate(zip(items.max(axis=1), items.min(axis=1)))]
     ready = [keys[s] for s in range(count) if waiting[s] == 0]
     heapq.heapify(ready)
     order = []
@@ -399,7 +396,7 @@ class Simulator:
         prm[kernels.CONTACT_BAND] = self._contact_band
         prm[kernels.CONTACT_MARGIN] = self._contact_margin
         prm[kernels.MUSCLE_STRENGTH] = params.muscle_strength
-        self._update_muscles()  # muscle_strength may have changed
+        self._muscles_stale = True  # muscle_strength may have changed
 
     def _per_body(self, name: str, value) -> np.ndarray:
         """`value` as a (B,) float array, every entry in PhysicsParams' range for `name`."""
@@ -492,9 +489,9 @@ class Simulator:
         self._muscles_stale = True  # until the kernel's next call, or a query, sets them
 
     def _update_muscles(self) -> None:
-        """The actuated springs' rest lengths from the current actuation, now (the kernel
-        sets them at each call; a query between calls, a reset or a new muscle_strength
-        needs them before)."""
+        """The actuated springs' rest lengths from the current actuation and strength, now:
+        the kernel sets them at each call, a query between calls (after set_actuation, a
+        reset or a new muscle_strength) needs them before."""
         self._muscles_stale = False
         if self._muscle_rest0.size == 0:
             return

@@ -405,6 +405,8 @@ def test_a_muscle_body_copied_between_set_actuation_and_step_continues_exactly(h
             sim.update_params(muscle_strength=0.4)
         sims.append(sim)
     sims.append(_copy(how, sims[0]))
+    for sim in sims[1:]:  # before the kernel's call: computed on query
+        np.testing.assert_array_equal(sim.rest_lengths(), sims[0].rest_lengths())
     for sim in sims:
         sim.step(30)
     for sim in sims[1:]:
