@@ -441,8 +441,9 @@ class Body:
     def combine(cls, *bodies: "Body") -> "Body":
         """One scene of several bodies, each a component (or several, if it is a scene
         already): they keep their particles, springs, cells, masses, pins and muscles, and
-        collide with each other. Bodies that overlap (a particle strictly inside a cell of
-        another) raise ValueError: place them apart first (`translated`); a body that starts
+        collide with each other. Bodies that overlap (a particle, or a cell's centre or the
+        midpoint of one of its faces or edges, strictly inside a cell of another: two equal
+        cubes in one place, or half into each other) raise ValueError: place them apart first (`translated`); a body that starts
         across a sheet (a cloth's `sheet_faces`) is not detected, and stays across it. Rod
         hinges and dihedral elements are kept; the scene's `rod` is None (each rope's Rod
         stays with its own Body)."""
@@ -454,8 +455,8 @@ class Body:
         for i, first in enumerate(bodies):
             for second in bodies[i + 1:]:
                 if _overlap(first, second) or _overlap(second, first):
-                    raise ValueError("combine: the bodies overlap (a particle of one lies inside "
-                                     "a cell of another); move them apart with translated()")
+                    raise ValueError("combine: the bodies overlap (a point of one lies inside a "
+                                     "cell of another); move them apart with translated()")
         return cls(
             positions=np.concatenate([b.positions for b in bodies]),
             springs=np.concatenate([b.springs + o for b, o in zip(bodies, offsets)]),
@@ -884,22 +885,52 @@ def _rod_hinges(hinges, stiffness, positions: np.ndarray, components: np.ndarray
     return hinges, array
 
 
+def _samples(body: Body) -> np.ndarray:
+    """(M, 3) points of `body` at rest that another body must not hold: its particles and, in
+    each cell, the midpoints of its edges and faces and its centre (trilinearly, from its
+    corners). Two equal cells shifted by less than an edge along each axis have one of these
+    strictly inside the other (along each axis 0, 1/2 or 1 of the way across lies inside), so
+    that a cube placed on another, or half into it, is caught, not only a corner inside."""
+    if body.num_cells == 0:
+        return body.positions
+    steps = np.array([0.0, 0.5, 1.0])
+    u, v, w = (a.ravel() for a in np.meshgrid(steps, steps, steps, indexing="ij"))
+    bits = np.arange(8)
+    # weights[k, c]: the trilinear weight of corner c (offset (c & 1, c >> 1 & 1, c >> 2 & 1))
+    weights = (np.where(bits & 1, u[:, None], 1.0 - u[:, None])
+               * np.where(bits >> 1 & 1, v[:, None], 1.0 - v[:, None])
+               * np.where(bits >> 2 & 1, w[:, None], 1.0 - w[:, None]))
+    points = np.einsum("kc,ncj->nkj", weights, body.positions[body.cells]).reshape(-1, 3)
+    return np.concatenate([body.positions, points])
+
+
 def _overlap(body: Body, other: Body) -> bool:
-    """Whether a particle of `body` lies strictly inside a cell of `other` at rest: on the
-    inner side of all six of its face planes (rest cells are convex hexahedra)."""
+    """Whether a point of `body` (_samples) lies strictly inside a cell of `other` at rest: on
+    the inner side of all six of its face planes (rest cells are convex hexahedra)."""
     if other.num_cells == 0:
         return False
     corners = other.positions[other.cells]  # (C, 8, 3)
+    points = _samples(body)
+    low, high = corners.min(axis=(0, 1)), corners.max(axis=(0, 1))
+    points = points[((points > low) & (points < high)).all(axis=1)]  # the rest cannot be inside
     scale = np.linalg.norm(corners[:, 7] - corners[:, 0], axis=1)  # (C,) cell diagonals
-    inside = np.ones((body.num_particles, other.num_cells), dtype=bool)
+    planes = []
     for axis, side in _FACE_DIRECTIONS:
         quad = corners[:, _cell_face_corners(axis, side)]  # (C, 4, 3)
         normal = np.cross(quad[:, 1] - quad[:, 0], quad[:, 2] - quad[:, 1])
         outward = np.sign(np.einsum("cj,cj->c", normal, quad.mean(axis=1) - corners.mean(axis=1)))
         normal *= (outward / np.linalg.norm(normal, axis=1))[:, None]
-        height = np.einsum("pcj,cj->pc", body.positions[:, None] - quad[None, :, 0], normal)
-        inside &= height < -1e-9 * scale[None]
-    return bool(inside.any())
+        planes.append((quad[:, 0], normal))
+    step = max(1, 4_000_000 // len(corners))  # points per pass: a few million pairs at most
+    for start in range(0, len(points), step):
+        chunk = points[start:start + step]
+        inside = np.ones((len(chunk), len(corners)), dtype=bool)
+        for origin, normal in planes:
+            height = np.einsum("pcj,cj->pc", chunk[:, None] - origin[None], normal)
+            inside &= height < -1e-9 * scale[None]
+        if inside.any():
+            return True
+    return False
 
 
 def voxel_mask(name: str, mask) -> np.ndarray:

@@ -241,6 +241,23 @@ def test_overlapping_bodies_cannot_be_combined():
     assert Body.combine(Body.cube(), Body.cube().translated((1.0, 0.0, 0.0))).num_components == 2
 
 
+@pytest.mark.parametrize("offset, resolution", [
+    ((0.0, 0.0, 0.0), 1), ((0.0, 0.0, 0.0), 2),  # two cubes in one place: no corner inside
+    ((0.5, 0.0, 0.0), 1), ((0.5, 0.5, 0.0), 1), ((0.999, 0.0, 0.0), 1),  # half into each other
+    ((0.1, 0.1, 0.1), 3)])
+def test_cubes_overlapping_without_a_particle_inside_cannot_be_combined(offset, resolution):
+    # No particle lies strictly inside the other's cells here (they meet its corners, edges or
+    # faces): a cell's centre, or a face's or an edge's midpoint, does.
+    cube = Body.cube(resolution=resolution)
+    with pytest.raises(ValueError, match="the bodies overlap"):
+        Body.combine(cube, cube.translated(offset))
+
+
+@pytest.mark.parametrize("offset", [(0.0, 1.0, 0.0), (1.0, 1.0, 1.0), (0.3, 1.0, 0.7)])
+def test_cubes_touching_at_a_face_edge_or_corner_combine(offset):
+    assert Body.combine(Body.cube(), Body.cube().translated(offset)).num_components == 2
+
+
 @pytest.mark.parametrize("count", [1, 5, 64])
 @pytest.mark.parametrize("layout", ["row", "tower", "slab"])
 def test_attached_cubes_come_in_any_number(count, layout):
