@@ -34,8 +34,15 @@ class MsenvVecEnv(VecEnv):
 
     def reset(self):
         """Reset every env; returns (B, obs) observations (seeded once after `seed`)."""
-        obs, _ = self.venv.reset(seed=self._seeds)
+        # set_options' options, the same for every env: the native env takes one dict.
+        options = [o for o in getattr(self, "_options", []) if o]
+        if options and (len(options) < self.num_envs
+                        or any(o != options[0] for o in options[1:])):
+            raise ValueError("set_options: msenv's envs share one reset, so every env must "
+                             "get the same options")
+        obs, _ = self.venv.reset(seed=self._seeds, options=options[0] if options else None)
         self._seeds = None
+        self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
@@ -89,9 +96,10 @@ class MsenvVecEnv(VecEnv):
         setattr(self.venv, attr_name, value)
 
     def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-        """Call a method of the shared vector env, once per requested index."""
-        method = getattr(self.venv, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._targets(indices)]
+        """Call a method of the shared vector env once (it acts on every env: `reset`
+        resets them all); its result once per requested index."""
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._targets(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False for _ in self._targets(indices)]

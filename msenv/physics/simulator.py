@@ -593,7 +593,13 @@ class Simulator:
         positions, velocities: (K, N, 3) or (N, 3) for those K bodies, in m and m/s; by default
         the body's rest positions and zero velocity.
         """
-        selected = np.arange(self.num_envs)[slice(None) if indices is None else indices]
+        try:
+            selected = np.arange(self.num_envs)[slice(None) if indices is None else indices]
+            if selected.ndim != 1:
+                raise IndexError
+        except (IndexError, TypeError, ValueError):
+            raise ValueError(f"indices must be body indices in [0, {self.num_envs - 1}] or a "
+                             f"({self.num_envs},) bool mask, got {indices!r}") from None
         count = selected.size
         positions = self.body.positions if positions is None else positions
         velocities = np.zeros((count, self.body.num_particles, 3)) if velocities is None else velocities

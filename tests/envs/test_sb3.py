@@ -51,3 +51,33 @@ def test_env_method_and_set_attr_reach_the_vector_env():
     venv.set_attr("arena_size", 5.0)
     assert venv.get_attr("arena_size", indices=1) == [5.0]
     assert venv.env_is_wrapped(object) == [False, False]
+
+
+def test_env_method_calls_the_shared_env_once():
+    # The vector env's methods act on every env: one call per index would reset all B times.
+    venv = make_vec_env("msenv/SoftLanding-v0", num_envs=3)
+    calls = []
+    reset = venv.venv.reset
+    venv.venv.reset = lambda **kwargs: calls.append(kwargs) or reset(**kwargs)
+    results = venv.env_method("reset", indices=[0, 2])
+    assert len(calls) == 1 and len(results) == 2
+
+
+def test_set_options_reach_the_next_reset_once():
+    venv = make_vec_env("msenv/SoftLanding-v0", num_envs=2)
+    venv.seed(0)
+    first = venv.reset()
+    for _ in range(3):
+        venv.step_async(np.zeros((2, 3)))
+        moved = venv.step_wait()[0]
+    # reset_mask, the native env's one option: only env 0 starts again.
+    venv.set_options({"reset_mask": [True, False]})
+    venv.seed(0)
+    again = venv.reset()
+    np.testing.assert_array_equal(again[0], first[0])
+    np.testing.assert_array_equal(again[1], moved[1])
+    venv.seed(0)
+    np.testing.assert_array_equal(venv.reset(), first)  # used once: this reset is of both
+    venv.set_options([{"reset_mask": [True, False]}, {}])
+    with pytest.raises(ValueError, match="every env must get the same options"):
+        venv.reset()

@@ -315,6 +315,10 @@ def test_update_params_changes_the_simulation():
         (lambda sim: sim.update_params(dt=0.0), "dt"),
         (lambda sim: sim.update_params(integrator="leapfrog"), "integrator"),
         (lambda sim: setattr(sim, "x", np.zeros((2, 7, 3))), "x must have shape"),
+        (lambda sim: sim.reset([5]), r"indices must be body indices in \[0, 1\]"),
+        (lambda sim: sim.reset([0.5]), "indices must be"),
+        (lambda sim: sim.reset([True, False, True]), r"or a \(2,\) bool mask"),
+        (lambda sim: sim.reset([[0]]), "indices must be"),
     ],
 )
 def test_bad_input_raises_a_clear_error(call, match):
