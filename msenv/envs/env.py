@@ -39,6 +39,8 @@ class MassSpringEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         """Start an episode; `seed` seeds the env's generator (Gymnasium's convention)."""
+        if isinstance(seed, np.integer):  # Gymnasium takes a Python int only
+            seed = int(seed)
         super().reset(seed=seed)
         self.vector._rngs[0] = self.np_random
         obs, _ = self.vector.reset(options=options)

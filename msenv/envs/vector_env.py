@@ -41,8 +41,9 @@ RENDER_SIZE_RANGE = (16, 4096)
 """allowed render_width and render_height in pixels"""
 MAX_FORCE_LIMIT = 1e12
 """largest max_force in N"""
-ARENA_LIMIT = 1e6
-"""largest arena_size in m"""
+ARENA_LIMIT = OBSERVATION_LIMIT
+"""largest arena_size in m: a centroid inside the arena, and a body that fits in it, are
+observed without clipping"""
 
 
 def observation_layout(num_particles: int, extra_names=()) -> dict[str, slice]:
@@ -166,7 +167,8 @@ ENV_ARGUMENTS = {
     "stiffness_range": "(low, high) N/m that the stiffness action spans; None: the task's",
     "mass_range": "(low, high) kg: each episode draws the particle mass; None: fixed",
     "stiffness_scale_range": "(low, high): each episode scales the spring constants; None: 1",
-    "arena_size": "m: a centroid farther from the origin along an axis ends the episode",
+    "arena_size": "m, at most 1000: a centroid farther from the origin along an axis ends the "
+                  "episode; the body must fit in it",
     "render_mode": '"rgb_array" (the single env also "human") or None',
     "render_width": "frame width in pixels, in [16, 4096]",
     "render_height": "frame height in pixels, in [16, 4096]",
@@ -250,6 +252,15 @@ class MassSpringVectorEnv(VectorEnv):
                                  f"its arguments)")
             self.robot = own
         self.body = task.scene(self.robot)
+        # The observations hold the centroid and the positions relative to it within
+        # OBSERVATION_LIMIT (ARENA_LIMIT): a body larger than the arena would be clipped.
+        rest = self.body.positions
+        extent = float(np.abs(rest - rest.mean(axis=0)).max())
+        if extent > self.arena_size:
+            raise ValueError(f"size must keep the body inside the arena: its particles lie up "
+                             f"to {extent:g} m from its centroid, beyond arena_size "
+                             f"{self.arena_size:g} m (raise arena_size, at most "
+                             f"{ARENA_LIMIT:g} m, or lower size)")
         self.num_envs = num_envs
         self.substeps = substeps
         self.control_dt = self.substeps * params.dt
@@ -289,7 +300,11 @@ class MassSpringVectorEnv(VectorEnv):
         self.actuator.check(self.body)
         self.task = task
         task.bind(self.body, self.num_envs, self.control_dt, action_mode)
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_dt)}
+        task.check_arena(self.arena_size)
+        # An int, as Gymnasium's own envs give it; a float below 1 frame/s, where it would
+        # round to 0 (which RecordVideo refuses).
+        fps = 1.0 / self.control_dt
+        self.metadata = {**self.metadata, "render_fps": round(fps) if fps >= 1.0 else fps}
 
         n = self.body.num_particles
         action_size = self.actuator.action_size(self.body)

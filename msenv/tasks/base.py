@@ -41,6 +41,11 @@ class Task:
         self.control_dt = control_dt
         self.action_mode = action_mode
 
+    def check_arena(self, arena_size: float) -> None:
+        """Raise a ValueError naming this task's argument if it needs the centroid farther
+        from the origin than `arena_size` m (a start height or target out of the arena would
+        end every episode as escaped). Called after bind; nothing to check here."""
+
     def own_body(self) -> Body | None:
         """The body this task makes itself (a rope), used instead of the env's `body`
         argument, or None: the env's body (every task here but those of their own body)."""

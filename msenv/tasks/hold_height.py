@@ -97,6 +97,14 @@ class HoldHeight(Task):
         self._at_rest = np.zeros_like(self._start)
         self._start.flags.writeable = self._at_rest.flags.writeable = False
 
+    def check_arena(self, arena_size):
+        if self.range[1] >= arena_size:
+            name = "size" if self.target_range is None else "target_range"
+            raise ValueError(f"{name} must keep the target height inside the arena: targets up "
+                             f"to {self.range[1]:g} m, arena_size {arena_size:g} m (the "
+                             f"default target_range is 1.6 to 4 times the body's rest "
+                             f"centroid height in force mode, 0.7 to 0.95 in stiffness mode)")
+
     def initial_state(self, index, rng):
         self.targets[index] = rng.uniform(*self.range)
         self.steps_within[index] = 0
@@ -109,7 +117,8 @@ class HoldHeight(Task):
         return extras
 
     def extra_bounds(self):
-        return np.array([0.0, -1000.0]), np.array([100.0, 1000.0])
+        # Targets lie inside the arena (check_arena), itself at most 1000 m.
+        return np.array([0.0, -1000.0]), np.array([max(100.0, self.range[1]), 1000.0])
 
     def render_guides(self, index):
         return {"target_height": float(self.targets[index])}

@@ -115,6 +115,15 @@ class SoftLanding(Task):
         self.payload_velocity = np.zeros(num_envs)
         self.load = np.zeros(num_envs)
 
+    def check_arena(self, arena_size):
+        # The centroid starts at most the body's reach above its lowest particle.
+        reach = float(np.linalg.norm(self.body.positions - self.centre, axis=1).max())
+        if self.drop_height_range[1] + reach > arena_size:
+            raise ValueError(f"drop_height_range must start the body inside the arena: a drop "
+                             f"from {self.drop_height_range[1]:g} m puts its centroid up to "
+                             f"{self.drop_height_range[1] + reach:g} m high, beyond arena_size "
+                             f"{arena_size:g} m")
+
     def initial_state(self, index, rng):
         rotation = random_rotation(rng, self.max_tilt)
         shape = (self.body.positions - self.centre) @ rotation.T

@@ -93,6 +93,48 @@ def test_complex_and_string_actions_are_rejected():
         env.step(np.array(["1", "0", "0"]))
 
 
+def test_the_single_env_takes_numpy_integer_seeds():
+    env = gym.make("msenv/HoldHeight-v0")
+    first, _ = env.reset(seed=np.int64(3))
+    again, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(first, again)
+
+
+def test_a_control_step_of_seconds_has_a_positive_frame_rate():
+    # Rounded to an int it would be 0 frames/s, which Gymnasium's RecordVideo refuses.
+    assert gym.make("msenv/HoldHeight-v0", dt=1.0, substeps=5).metadata["render_fps"] == 0.2
+    assert gym.make("msenv/HoldHeight-v0").metadata["render_fps"] == 50
+
+
+@pytest.mark.parametrize("env_id, kwargs, match", [
+    ("msenv/SoftLanding-v0", dict(drop_height_range=(50.0, 60.0)),
+     "drop_height_range must start the body inside the arena"),
+    ("msenv/SoftLanding-v0", dict(drop_height_range=(1.0, 2.0), arena_size=2.5),
+     "drop_height_range must start the body inside the arena"),
+    ("msenv/HoldHeight-v0", dict(target_range=(1.0, 30.0)),
+     "target_range must keep the target height inside the arena"),
+    ("msenv/HoldHeight-v0", dict(size=15.0), "size must keep the target height inside"),
+    ("msenv/SoftLanding-v0", dict(size=50.0), "size must keep the body inside the arena"),
+    ("msenv/Walker-v0", dict(size=30.0), "size must keep the body inside the arena"),
+    ("msenv/SoftLanding-v0", dict(size=3000.0, arena_size=1e6), "arena_size must be in"),
+])
+def test_starts_targets_and_bodies_outside_the_arena_are_rejected(env_id, kwargs, match):
+    # Each would end every episode as escaped at its first step, or be observed clipped.
+    with pytest.raises(ValueError, match=match):
+        gym.make(env_id, **kwargs)
+
+
+def test_a_large_body_and_its_targets_are_observed_unclipped():
+    env = gym.make("msenv/HoldHeight-v0", size=100.0, arena_size=1000.0).unwrapped
+    obs, _ = env.reset(seed=0)
+    layout = env.observation_layout
+    assert env.task.targets[0] > 100.0  # 1.6 to 4 times the 50 m rest centroid height
+    np.testing.assert_allclose(obs[layout["target_height"]], env.task.targets, rtol=1e-6)
+    positions = obs[layout["positions"]].reshape(-1, 3)
+    np.testing.assert_allclose(positions, env.sim.x[0] - env.sim.x[0].mean(axis=0), atol=1e-4)
+    assert env.observation_space.contains(obs)
+
+
 def test_the_vector_env_takes_numpy_integers():
     env = gym.make_vec("msenv/HoldHeight-v0", num_envs=np.int64(2),
                        vectorization_mode="vector_entry_point")

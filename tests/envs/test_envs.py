@@ -190,7 +190,7 @@ def test_actions_outside_the_box_act_as_its_nearest_bound(env_id):
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
 def test_leaving_the_arena_along_any_axis_ends_the_episode(axis):
-    env = gym.make("msenv/HoldHeight-v0", arena_size=1.0).unwrapped
+    env = gym.make("msenv/HoldHeight-v0", arena_size=1.0, target_range=(0.5, 0.9)).unwrapped
     env.reset(seed=0)
     state = env.sim.x.copy()
     state[..., axis] += 1.5 if axis == 1 else -1.5  # the centroid 1.0 m past the edge
