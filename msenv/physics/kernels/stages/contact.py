@@ -177,18 +177,24 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
 
 
 @njit(**INNER_DISTINCT)
-def _inside_count(boxes, box, px, py, pz, nb, b0, m, x, pad):
-    """In how many envs the point (rows px, py, pz of x) lies inside box `box` +- pad."""
-    count = 0
-    r = row(box, nb, b0)
+def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
+    """Bit i (i < count <= LEAF) set if the point (rows px, py, pz of x) lies inside box
+    first + i in some env. One call for a leaf's boxes, not one each: a call passes some
+    seventy scalars (the six box arrays'), as many as a single env's whole test."""
+    mask = 0
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    for b in range(m):
-        inside = ((x[px + b] >= lx[r + b] - pad) & (x[px + b] <= hx[r + b] + pad)
-                  & (x[py + b] >= ly[r + b] - pad) & (x[py + b] <= hy[r + b] + pad)
-                  & (x[pz + b] >= lz[r + b] - pad) & (x[pz + b] <= hz[r + b] + pad))
-        count += 1 if inside else 0
-    return count
+    for i in range(count):
+        r = row(first + i, nb, b0)
+        inside_count = 0
+        for b in range(m):
+            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
+                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
+                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
+            inside_count += 1 if inside else 0
+        if inside_count > 0:
+            mask |= 1 << i
+    return mask
 
 
 @njit(**INNER_DISTINCT)
@@ -204,6 +210,27 @@ def _boxes_apart(boxes, first, second, nb, b0, m, margin):
                    & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
         touching += 1 if overlap else 0
     return touching == 0
+
+
+@njit(**INNER_DISTINCT)
+def _near_boxes(boxes, first, second, count, nb, b0, m, margin):
+    """Bit i (i < count <= LEAF) set if the boxes `first` and second + i come within margin
+    of each other in some env: _boxes_apart against a leaf's boxes in one call."""
+    mask = 0
+    r = row(first, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for i in range(count):
+        s = row(second + i, nb, b0)
+        touching = 0
+        for b in range(m):
+            overlap = ((lx[r + b] <= hx[s + b] + margin) & (lx[s + b] <= hx[r + b] + margin)
+                       & (ly[r + b] <= hy[s + b] + margin) & (ly[s + b] <= hy[r + b] + margin)
+                       & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
+            touching += 1 if overlap else 0
+        if touching > 0:
+            mask |= 1 << i
+    return mask
 
 
 @njit(**INNER_DISTINCT)
@@ -647,13 +674,15 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                 i = nodes[i, 2]  # past its subtree
                 continue
             if nodes[i, 2] == i + 1:  # a leaf
+                first, count = nodes[i, 0], nodes[i, 1] - nodes[i, 0]
                 for k in range(nodes[leaf, 0], nodes[leaf, 1]):
                     px = row(3 * members[k], nb, b0)
                     py, pz = px + uint64(nb), px + uint64(2 * nb)
-                    if _inside_count(boxes, node_box + i, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                    if _inside_boxes(boxes, node_box + i, 1, px, py, pz, nb, b0, m, x) == 0:
                         continue
-                    for t in range(nodes[i, 0], nodes[i, 1]):
-                        if _inside_count(boxes, base + t, px, py, pz, nb, b0, m, x, 0.0) == 0:
+                    inside = _inside_boxes(boxes, base + first, count, px, py, pz, nb, b0, m, x)
+                    for t in range(first, first + count):
+                        if (inside >> (t - first)) & 1 == 0:
                             continue
                         kind = triangles[t, 3]
                         r0 = row(3 * triangles[t, 0], nb, b0)
@@ -686,12 +715,19 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                 i = nodes[i, 2]
                 continue
             if nodes[i, 2] == i + 1:
-                for e in range(nodes[leaf, 0], nodes[leaf, 1]):
-                    if _boxes_apart(boxes, edge_box + e, node_box + i, nb, b0, m, margin):
+                first, count = nodes[i, 0], nodes[i, 1] - nodes[i, 0]
+                own, own_count = nodes[leaf, 0], nodes[leaf, 1] - nodes[leaf, 0]
+                # the leaf's edges near node i's box, then each of those against its edges
+                close = _near_boxes(boxes, node_box + i, edge_box + own, own_count, nb, b0, m,
+                                    margin)
+                for e in range(own, own + own_count):
+                    if (close >> (e - own)) & 1 == 0:
                         continue
                     rp0, rp1 = row(3 * edges[e, 0], nb, b0), row(3 * edges[e, 1], nb, b0)
-                    for g in range(nodes[i, 0], nodes[i, 1]):
-                        if _boxes_apart(boxes, edge_box + e, edge_box + g, nb, b0, m, margin):
+                    near = _near_boxes(boxes, edge_box + e, edge_box + first, count, nb, b0, m,
+                                       margin)
+                    for g in range(first, first + count):
+                        if (near >> (g - first)) & 1 == 0:
                             continue
                         rq0, rq1 = row(3 * edges[g, 0], nb, b0), row(3 * edges[g, 1], nb, b0)
                         if _edge_hits(x, rp0, rp1, rq0, rq1, nb, m, margin) > 0:
