@@ -37,9 +37,10 @@ class MsenvVecEnv(VecEnv):
         # set_options' options, the same for every env: the native env takes one dict.
         options = [o for o in getattr(self, "_options", []) if o]
         if options and (len(options) < self.num_envs
-                        or any(o != options[0] for o in options[1:])):
+                        or not all(_same_options(o, options[0]) for o in options[1:])):
+            self._reset_options()  # dropped: the next reset is a plain one
             raise ValueError("set_options: msenv's envs share one reset, so every env must "
-                             "get the same options")
+                             "get the same options (these are dropped)")
         obs, _ = self.venv.reset(seed=self._seeds, options=options[0] if options else None)
         self._seeds = None
         self._reset_options()
@@ -98,11 +99,20 @@ class MsenvVecEnv(VecEnv):
     def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
         """Call a method of the shared vector env once (it acts on every env: `reset`
         resets them all); its result once per requested index."""
+        targets = self._targets(indices)
+        if not targets:
+            return []
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._targets(indices)]
+        return [result for _ in targets]
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False for _ in self._targets(indices)]
+
+
+def _same_options(first: dict, second: dict) -> bool:
+    """Whether two options dicts are equal, arrays compared by value."""
+    return first.keys() == second.keys() and all(
+        np.array_equal(first[key], second[key]) for key in first)
 
 
 def make_vec_env(env_id: str, num_envs: int = 1, **kwargs) -> MsenvVecEnv:

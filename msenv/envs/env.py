@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from msenv.envs.vector_env import MassSpringVectorEnv
+from msenv.envs.vector_env import MassSpringVectorEnv, _seeds
 from msenv.physics.simulator import real_array
 from msenv.tasks.base import check_choice
 
@@ -39,8 +39,8 @@ class MassSpringEnv(gym.Env):
 
     def reset(self, *, seed=None, options=None):
         """Start an episode; `seed` seeds the env's generator (Gymnasium's convention)."""
-        if isinstance(seed, np.integer):  # Gymnasium takes a Python int only
-            seed = int(seed)
+        if seed is not None:  # checked as the vector env checks it; numpy ints taken
+            seed = _seeds(seed, 1)[0]
         super().reset(seed=seed)
         self.vector._rngs[0] = self.np_random
         obs, _ = self.vector.reset(options=options)

@@ -6,6 +6,8 @@ rewards are written once, here.
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -252,15 +254,14 @@ class MassSpringVectorEnv(VectorEnv):
                                  f"its arguments)")
             self.robot = own
         self.body = task.scene(self.robot)
-        # The observations hold the centroid and the positions relative to it within
-        # OBSERVATION_LIMIT (ARENA_LIMIT): a body larger than the arena would be clipped.
+        # The observations hold the positions relative to the centroid within
+        # OBSERVATION_LIMIT: a scene reaching farther at rest would be observed clipped.
         rest = self.body.positions
         extent = float(np.abs(rest - rest.mean(axis=0)).max())
-        if extent > self.arena_size:
-            raise ValueError(f"size must keep the body inside the arena: its particles lie up "
-                             f"to {extent:g} m from its centroid, beyond arena_size "
-                             f"{self.arena_size:g} m (raise arena_size, at most "
-                             f"{ARENA_LIMIT:g} m, or lower size)")
+        if extent > OBSERVATION_LIMIT:
+            raise ValueError(f"body and size (and the task's objects) must keep every particle "
+                             f"within {OBSERVATION_LIMIT:g} m of the scene's centroid, the "
+                             f"observations' bound: they reach {extent:g} m")
         self.num_envs = num_envs
         self.substeps = substeps
         self.control_dt = self.substeps * params.dt
@@ -301,8 +302,21 @@ class MassSpringVectorEnv(VectorEnv):
         self.task = task
         task.bind(self.body, self.num_envs, self.control_dt, action_mode)
         task.check_arena(self.arena_size)
+        # And a start drawn as reset draws one (from a generator of its own; every env's
+        # reset then overwrites what the draw set): its centroid must lie inside the arena,
+        # or every episode would end as escaped at its first step.
+        start = np.asarray(task.initial_state(0, np.random.default_rng(0))[0])
+        centroid = start.mean(axis=0)
+        if np.abs(centroid).max() > self.arena_size:
+            own = [name for name in inspect.signature(type(task).__init__).parameters
+                   if name != "self"]
+            raise ValueError(f"arena_size must hold the scene's start: a start's centroid is at "
+                             f"{np.round(centroid, 3).tolist()} m, beyond arena_size "
+                             f"{self.arena_size:g} m; raise arena_size, or start the scene "
+                             f"nearer the origin (body, size, or {type(task).__name__}'s "
+                             f"{', '.join(own)})")
         # An int, as Gymnasium's own envs give it; a float below 1 frame/s, where it would
-        # round to 0 (which RecordVideo refuses).
+        # round to 0 (a video of 0 frames/s cannot be written).
         fps = 1.0 / self.control_dt
         self.metadata = {**self.metadata, "render_fps": round(fps) if fps >= 1.0 else fps}
 

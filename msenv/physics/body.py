@@ -443,8 +443,10 @@ class Body:
         already): they keep their particles, springs, cells, masses, pins and muscles, and
         collide with each other. Bodies that overlap (a particle, or a cell's centre or the
         midpoint of one of its faces or edges, strictly inside a cell of another: two equal
-        cubes in one place, or half into each other) raise ValueError: place them apart first (`translated`); a body that starts
-        across a sheet (a cloth's `sheet_faces`) is not detected, and stays across it. Rod
+        cubes in one place, or half into each other) raise ValueError: place them apart first
+        (`translated`). Not caught: a shallow overlap of turned bodies that holds none of
+        those points (an edge of one cutting a little into a face of the other), and a body
+        that starts across a sheet (a cloth's `sheet_faces`), which stays across it. Rod
         hinges and dihedral elements are kept; the scene's `rod` is None (each rope's Rod
         stays with its own Body)."""
         if not bodies or not all(isinstance(b, Body) for b in bodies):
@@ -900,8 +902,11 @@ def _samples(body: Body) -> np.ndarray:
     weights = (np.where(bits & 1, u[:, None], 1.0 - u[:, None])
                * np.where(bits >> 1 & 1, v[:, None], 1.0 - v[:, None])
                * np.where(bits >> 2 & 1, w[:, None], 1.0 - w[:, None]))
-    points = np.einsum("kc,ncj->nkj", weights, body.positions[body.cells]).reshape(-1, 3)
-    return np.concatenate([body.positions, points])
+    # Centres first, then faces' and edges' midpoints, corners last: an overlap is found
+    # sooner (_overlap stops at the first point inside).
+    order = np.argsort(-((u == 0.5).astype(int) + (v == 0.5) + (w == 0.5)), kind="stable")
+    points = np.einsum("kc,ncj->knj", weights[order], body.positions[body.cells])
+    return np.concatenate([points.reshape(-1, 3), body.positions])
 
 
 def _overlap(body: Body, other: Body) -> bool:

@@ -593,13 +593,21 @@ class Simulator:
         positions, velocities: (K, N, 3) or (N, 3) for those K bodies, in m and m/s; by default
         the body's rest positions and zero velocity.
         """
-        try:
-            selected = np.arange(self.num_envs)[slice(None) if indices is None else indices]
-            if selected.ndim != 1:
-                raise IndexError
-        except (IndexError, TypeError, ValueError):
-            raise ValueError(f"indices must be body indices in [0, {self.num_envs - 1}] or a "
-                             f"({self.num_envs},) bool mask, got {indices!r}") from None
+        if indices is None:
+            selected = np.arange(self.num_envs)
+        else:
+            selected = np.atleast_1d(np.asarray(indices))
+            if selected.size == 0:  # [] is a float array
+                selected = selected.astype(np.int64)
+            if selected.dtype == bool:
+                if selected.shape != (self.num_envs,):
+                    raise ValueError(f"indices as a bool mask must have shape "
+                                     f"({self.num_envs},), got {selected.shape}")
+                selected = np.flatnonzero(selected)
+            elif (selected.dtype.kind not in "iu" or selected.ndim != 1
+                  or not ((selected >= 0) & (selected < self.num_envs)).all()):
+                raise ValueError(f"indices must be body indices in [0, {self.num_envs - 1}] "
+                                 f"or a ({self.num_envs},) bool mask, got {indices!r}")
         count = selected.size
         positions = self.body.positions if positions is None else positions
         velocities = np.zeros((count, self.body.num_particles, 3)) if velocities is None else velocities

@@ -98,12 +98,13 @@ class HoldHeight(Task):
         self._start.flags.writeable = self._at_rest.flags.writeable = False
 
     def check_arena(self, arena_size):
-        if self.range[1] >= arena_size:
-            name = "size" if self.target_range is None else "target_range"
-            raise ValueError(f"{name} must keep the target height inside the arena: targets up "
-                             f"to {self.range[1]:g} m, arena_size {arena_size:g} m (the "
-                             f"default target_range is 1.6 to 4 times the body's rest "
-                             f"centroid height in force mode, 0.7 to 0.95 in stiffness mode)")
+        if self.range[1] > arena_size:  # a centroid beyond arena_size escapes
+            default = ("" if self.target_range is not None else
+                       " (by default 1.6 to 4 times the rest centroid height of the body and "
+                       "size given, in force mode; 0.7 to 0.95 in stiffness mode)")
+            raise ValueError(f"target_range{default} must lie inside the arena: targets up to "
+                             f"{self.range[1]:g} m, beyond arena_size {arena_size:g} m; pass "
+                             f"a lower target_range or raise arena_size")
 
     def initial_state(self, index, rng):
         self.targets[index] = rng.uniform(*self.range)

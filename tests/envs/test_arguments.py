@@ -100,6 +100,15 @@ def test_the_single_env_takes_numpy_integer_seeds():
     np.testing.assert_array_equal(first, again)
 
 
+@pytest.mark.parametrize("seed", [True, np.True_, 3.0, "3"])
+def test_the_single_and_vector_envs_refuse_the_same_seeds(seed):
+    vector = gym.make_vec("msenv/HoldHeight-v0", num_envs=1,
+                          vectorization_mode="vector_entry_point")
+    for env in (gym.make("msenv/HoldHeight-v0").unwrapped, vector):
+        with pytest.raises(ValueError, match="seed must be an int"):
+            env.reset(seed=seed)
+
+
 def test_a_control_step_of_seconds_has_a_positive_frame_rate():
     # Rounded to an int it would be 0 frames/s, which Gymnasium's RecordVideo refuses.
     assert gym.make("msenv/HoldHeight-v0", dt=1.0, substeps=5).metadata["render_fps"] == 0.2
@@ -111,17 +120,35 @@ def test_a_control_step_of_seconds_has_a_positive_frame_rate():
      "drop_height_range must start the body inside the arena"),
     ("msenv/SoftLanding-v0", dict(drop_height_range=(1.0, 2.0), arena_size=2.5),
      "drop_height_range must start the body inside the arena"),
+    ("msenv/SoftLanding-v0", dict(size=50.0), "drop_height_range must start the body inside"),
     ("msenv/HoldHeight-v0", dict(target_range=(1.0, 30.0)),
-     "target_range must keep the target height inside the arena"),
-    ("msenv/HoldHeight-v0", dict(size=15.0), "size must keep the target height inside"),
-    ("msenv/SoftLanding-v0", dict(size=50.0), "size must keep the body inside the arena"),
-    ("msenv/Walker-v0", dict(size=30.0), "size must keep the body inside the arena"),
+     "target_range must lie inside the arena"),
+    ("msenv/HoldHeight-v0", dict(size=15.0), "target_range \\(by default 1.6 to 4 times"),
+    ("msenv/Walker-v0", dict(size=30.0), "arena_size must hold the scene's start"),
+    ("msenv/Walker-v0", dict(arena_size=1.5), "arena_size must hold the scene's start"),
+    ("msenv/RopeReach-v0", dict(arena_size=0.5), "arena_size must hold the scene's start"),
+    ("msenv/Pusher-v0", dict(box_distance=80.0), "Pusher's box_size, box_distance"),
+    ("msenv/SoftLanding-v0", dict(size=3000.0, arena_size=1000.0),
+     "must keep every particle within 1000 m of the scene's centroid"),
     ("msenv/SoftLanding-v0", dict(size=3000.0, arena_size=1e6), "arena_size must be in"),
 ])
 def test_starts_targets_and_bodies_outside_the_arena_are_rejected(env_id, kwargs, match):
     # Each would end every episode as escaped at its first step, or be observed clipped.
     with pytest.raises(ValueError, match=match):
         gym.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize("env_id, kwargs", [
+    ("msenv/HoldHeight-v0", dict(target_range=(1.0, 20.0))),  # a target at the edge is in
+    ("msenv/HoldHeight-v0", dict(size=10.0)),
+    ("msenv/Pusher-v0", dict(box_distance=30.0)),  # the scene's centroid stays inside
+    ("msenv/HoldHeight-v0", dict(body=np.ones((41, 1, 1), dtype=bool))),  # 41 m, centred
+])
+def test_scenes_reaching_past_the_arena_with_their_centroid_inside_are_taken(env_id, kwargs):
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert not terminated and info["reward_escaped"] == 0.0
 
 
 def test_a_large_body_and_its_targets_are_observed_unclipped():

@@ -61,6 +61,7 @@ def test_env_method_calls_the_shared_env_once():
     venv.venv.reset = lambda **kwargs: calls.append(kwargs) or reset(**kwargs)
     results = venv.env_method("reset", indices=[0, 2])
     assert len(calls) == 1 and len(results) == 2
+    assert venv.env_method("reset", indices=[]) == [] and len(calls) == 1
 
 
 def test_set_options_reach_the_next_reset_once():
@@ -81,3 +82,8 @@ def test_set_options_reach_the_next_reset_once():
     venv.set_options([{"reset_mask": [True, False]}, {}])
     with pytest.raises(ValueError, match="every env must get the same options"):
         venv.reset()
+    venv.reset()  # the rejected options were dropped
+    # Separate dicts of equal arrays are the same options.
+    venv.set_options([{"reset_mask": np.array([True, False])},
+                      {"reset_mask": np.array([True, False])}])
+    venv.reset()

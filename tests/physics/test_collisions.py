@@ -244,7 +244,7 @@ def test_overlapping_bodies_cannot_be_combined():
 @pytest.mark.parametrize("offset, resolution", [
     ((0.0, 0.0, 0.0), 1), ((0.0, 0.0, 0.0), 2),  # two cubes in one place: no corner inside
     ((0.5, 0.0, 0.0), 1), ((0.5, 0.5, 0.0), 1), ((0.999, 0.0, 0.0), 1),  # half into each other
-    ((0.1, 0.1, 0.1), 3)])
+    ((0.5, 0.0, 0.0), 2), ((0.0, 0.25, 0.0), 2)])
 def test_cubes_overlapping_without_a_particle_inside_cannot_be_combined(offset, resolution):
     # No particle lies strictly inside the other's cells here (they meet its corners, edges or
     # faces): a cell's centre, or a face's or an edge's midpoint, does.

@@ -316,15 +316,29 @@ def test_update_params_changes_the_simulation():
         (lambda sim: sim.update_params(integrator="leapfrog"), "integrator"),
         (lambda sim: setattr(sim, "x", np.zeros((2, 7, 3))), "x must have shape"),
         (lambda sim: sim.reset([5]), r"indices must be body indices in \[0, 1\]"),
-        (lambda sim: sim.reset([0.5]), "indices must be"),
-        (lambda sim: sim.reset([True, False, True]), r"or a \(2,\) bool mask"),
-        (lambda sim: sim.reset([[0]]), "indices must be"),
+        (lambda sim: sim.reset([-1]), r"indices must be body indices in \[0, 1\]"),
+        (lambda sim: sim.reset([0.5]), "indices must be body indices"),
+        (lambda sim: sim.reset([True, False, True]), r"bool mask must have shape \(2,\)"),
+        (lambda sim: sim.reset([[0]]), "indices must be body indices"),
     ],
 )
 def test_bad_input_raises_a_clear_error(call, match):
     sim = Simulator(Body.cube(), num_envs=2)
     with pytest.raises(ValueError, match=match):
         call(sim)
+
+
+def test_reset_takes_an_index_a_list_a_mask_or_nothing():
+    sim = Simulator(Body.cube(), num_envs=3)
+    sim.step(5)
+    moved = sim.x.copy()
+    for indices, reset in ((np.int64(1), [1]), ([], []), ([True, False, True], [0, 2]),
+                           ((0, 1), [0, 1])):
+        sim.x = moved
+        sim.reset(indices)
+        for b in range(3):
+            expected = Body.cube().positions if b in reset else moved[b]
+            np.testing.assert_array_equal(sim.x[b], expected)
 
 
 def test_bad_construction_raises():
