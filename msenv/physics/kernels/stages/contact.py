@@ -198,24 +198,9 @@ def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
 
 
 @njit(**INNER_DISTINCT)
-def _boxes_apart(boxes, first, second, nb, b0, m, margin):
-    """1 if the boxes `first` and `second` are apart (by more than margin) in every env."""
-    touching = 0
-    r, s = row(first, nb, b0), row(second, nb, b0)
-    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    for b in range(m):
-        overlap = ((lx[r + b] <= hx[s + b] + margin) & (lx[s + b] <= hx[r + b] + margin)
-                   & (ly[r + b] <= hy[s + b] + margin) & (ly[s + b] <= hy[r + b] + margin)
-                   & (lz[r + b] <= hz[s + b] + margin) & (lz[s + b] <= hz[r + b] + margin))
-        touching += 1 if overlap else 0
-    return touching == 0
-
-
-@njit(**INNER_DISTINCT)
 def _near_boxes(boxes, first, second, count, nb, b0, m, margin):
     """Bit i (i < count <= LEAF) set if the boxes `first` and second + i come within margin
-    of each other in some env: _boxes_apart against a leaf's boxes in one call."""
+    of each other in some env (count 1: whether two boxes are apart in every env, 0)."""
     mask = 0
     r = row(first, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
@@ -670,7 +655,7 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
             continue
         i = node_start[0, c]
         while i < node_start[0, c + 1]:
-            if _boxes_apart(boxes, node_box + leaf, node_box + i, nb, b0, m, 0.0):
+            if _near_boxes(boxes, node_box + leaf, node_box + i, 1, nb, b0, m, 0.0) == 0:
                 i = nodes[i, 2]  # past its subtree
                 continue
             if nodes[i, 2] == i + 1:  # a leaf
@@ -711,7 +696,7 @@ def edge_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
             continue
         i = node_start[1, c]
         while i < node_start[1, c + 1]:
-            if _boxes_apart(boxes, node_box + leaf, node_box + i, nb, b0, m, margin):
+            if _near_boxes(boxes, node_box + leaf, node_box + i, 1, nb, b0, m, margin) == 0:
                 i = nodes[i, 2]
                 continue
             if nodes[i, 2] == i + 1:
@@ -767,7 +752,7 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
     for c in range(num_components):
         near = False  # another component's box meets this one's in some env of the chunk
         for a in range(num_components):
-            near |= (a != c) and not _boxes_apart(boxes, a, c, nb, b0, m, 0.0)
+            near |= (a != c) and _near_boxes(boxes, a, c, 1, nb, b0, m, 0.0) != 0
         if not near:
             continue
         _prism_boxes(x, triangles, triangle_start[c], triangle_start[c + 1], boxes, base,
@@ -783,7 +768,7 @@ def add_contact(state, topology, prm, nb, b0, b1, f, buffer, function):
     # edge) tree: the walks cost a leaf, not a particle, each.
     for a in range(num_components):
         for c in range(num_components):
-            if a == c or _boxes_apart(boxes, a, c, nb, b0, m, 0.0):
+            if a == c or _near_boxes(boxes, a, c, 1, nb, b0, m, 0.0) == 0:
                 continue
             if a < c:  # each pair of components' edges once
                 _call_edge_walk(function[2], (state, topology, prm, nb, b0, b1, f, buffer, a, c))
