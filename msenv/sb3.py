@@ -35,7 +35,7 @@ class MsenvVecEnv(VecEnv):
     def reset(self):
         """Reset every env; returns (B, obs) observations (seeded once after `seed`)."""
         # set_options' options, the same for every env: the native env takes one dict.
-        options = [o for o in getattr(self, "_options", []) if o]
+        options = [o for o in self._options if o]
         if options and (len(options) < self.num_envs
                         or not all(_same_options(o, options[0]) for o in options[1:])):
             self._reset_options()  # dropped: the next reset is a plain one

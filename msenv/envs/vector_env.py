@@ -44,8 +44,7 @@ RENDER_SIZE_RANGE = (16, 4096)
 MAX_FORCE_LIMIT = 1e12
 """largest max_force in N"""
 ARENA_LIMIT = OBSERVATION_LIMIT
-"""largest arena_size in m: a centroid inside the arena, and a body that fits in it, are
-observed without clipping"""
+"""largest arena_size in m: a centroid inside the arena is observed without clipping"""
 
 
 def observation_layout(num_particles: int, extra_names=()) -> dict[str, slice]:
@@ -170,7 +169,7 @@ ENV_ARGUMENTS = {
     "mass_range": "(low, high) kg: each episode draws the particle mass; None: fixed",
     "stiffness_scale_range": "(low, high): each episode scales the spring constants; None: 1",
     "arena_size": "m, at most 1000: a centroid farther from the origin along an axis ends the "
-                  "episode; the body must fit in it",
+                  "episode; a start's centroid must lie in it",
     "render_mode": '"rgb_array" (the single env also "human") or None',
     "render_width": "frame width in pixels, in [16, 4096]",
     "render_height": "frame height in pixels, in [16, 4096]",

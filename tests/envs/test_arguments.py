@@ -110,7 +110,7 @@ def test_the_single_and_vector_envs_refuse_the_same_seeds(seed):
 
 
 def test_a_control_step_of_seconds_has_a_positive_frame_rate():
-    # Rounded to an int it would be 0 frames/s, which Gymnasium's RecordVideo refuses.
+    # Rounded to an int it would be 0 frames/s, at which no video can be written.
     assert gym.make("msenv/HoldHeight-v0", dt=1.0, substeps=5).metadata["render_fps"] == 0.2
     assert gym.make("msenv/HoldHeight-v0").metadata["render_fps"] == 50
 

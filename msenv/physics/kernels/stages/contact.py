@@ -200,7 +200,7 @@ def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
 @njit(**INNER_DISTINCT)
 def _near_boxes(boxes, first, second, count, nb, b0, m, margin):
     """Bit i (i < count <= LEAF) set if the boxes `first` and second + i come within margin
-    of each other in some env (count 1: whether two boxes are apart in every env, 0)."""
+    of each other in some env; with count 1, 0 means the two boxes are apart in every env."""
     mask = 0
     r = row(first, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
