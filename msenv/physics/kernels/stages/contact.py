@@ -594,14 +594,29 @@ def _edge_forces(x, v, spill, rp0, rp1, rq0, rq1, nb, b0, m, kc, cc, mu, eps2, m
 def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, cc, mu, eps2,
                  margin, band, kind, own):
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
-    every env; in how many envs they touch. (One pass for both: a candidate that passes its
-    prism's box mostly touches.) own: the box row of the particle's component, whose centre
-    only a sheet's triangle uses; a face's loads it too, so that the law's code is compiled
-    once, not once for each kind (a few seconds of the first step)."""
-    touching = 0
+    every env; in how many envs they touch. own: the box row of the particle's component,
+    whose centre only a sheet's triangle uses; a face's loads it too, so that the law's code
+    is compiled once, not once for each kind (a few seconds of the first step).
+
+    The law runs only if face_projection finds the particle within the band in some env: a
+    candidate passes its prism's box if it does in one env of the chunk, and then mostly
+    touches in none (in Carrier's and Pusher's batches, most candidates passed so touch in
+    no env, and the law's square root and division there cost more than the walk's tests).
+    A pair outside in every env adds nothing either way, so the forces are unchanged."""
     r = row(own, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    within = 0
+    for b in range(m):
+        centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
+                  0.5 * (lz[r + b] + hz[r + b]))
+        inside = face_projection(_point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
+                                 _point(x, r2, nb, b), _frame(frames, fr, b), margin, band,
+                                 kind, centre)[5]
+        within += 1 if inside else 0
+    if within == 0:
+        return 0
+    touching = 0
     for b in range(m):
         centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
                   0.5 * (lz[r + b] + hz[r + b]))
