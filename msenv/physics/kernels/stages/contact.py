@@ -424,18 +424,16 @@ def face_projection(p, q0, q1, q2, frame, margin, band, kind, centre):
 
 
 @njit(inline="always", **JIT)
-def contact_law(p, q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, band, kind,
-                centre):
-    """The contact forces between a particle at p (velocity vp) and a triangle q0, q1, q2
-    (vertex velocities v0, v1, v2; `frame` its triangle_frame), all tuples of scalars: the
-    particle's force F and the
-    three vertices' (12 numbers, summing to zero), all zero unless the particle is inside
-    within the band (a sheet's: pushed to the side face_projection gives)."""
+def contact_law(q0, q1, q2, vp, v0, v1, v2, frame, kc, cc, mu, eps2, margin, projection):
+    """The contact forces between a particle (velocity vp) and a triangle q0, q1, q2 (vertex
+    velocities v0, v1, v2; `frame` its triangle_frame), all tuples of scalars, given the
+    particle's face_projection on it: the particle's force F and the three vertices' (12
+    numbers, summing to zero), all zero unless the particle is inside within the band (a
+    sheet's: pushed to the side face_projection gives)."""
     e1 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
     e2 = (q2[0] - q0[0], q2[1] - q0[1], q2[2] - q0[2])
     nx, ny, nz, inv = frame
-    height, w0, w1, w2, side, within = face_projection(p, q0, q1, q2, frame, margin, band,
-                                                       kind, centre)
+    height, w0, w1, w2, side, within = projection
     depth = margin - side * height  # the push begins `margin` outside the face
     ux = vp[0] - (w0 * v0[0] + w1 * v1[0] + w2 * v2[0])
     uy = vp[1] - (w0 * v0[1] + w1 * v1[1] + w2 * v2[1])
@@ -598,11 +596,13 @@ def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, c
     whose centre only a sheet's triangle uses; a face's loads it too, so that the law's code
     is compiled once, not once for each kind (a few seconds of the first step).
 
-    The law runs only if face_projection finds the particle within the band in some env: a
-    candidate passes its prism's box if it does in one env of the chunk, and then mostly
-    touches in none (in Carrier's and Pusher's batches, most candidates passed so touch in
-    no env, and the law's square root and division there cost more than the walk's tests).
-    A pair outside in every env adds nothing either way, so the forces are unchanged."""
+    First face_projection in every env, kept in the spill arrays, then the law only if it
+    finds the particle within the band in some env: a candidate passes its prism's box if
+    it does in one env of the chunk, and then mostly touches in none (in Carrier's and
+    Pusher's batches, most candidates passed so touch in no env, and the law's square root
+    and division there cost more than the walk's tests). A pair outside in every env adds
+    nothing either way, so the forces are unchanged. (The projection kept, not computed
+    again in the law, is compiled once: twice cost a second of the first step.)"""
     r = row(own, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
@@ -610,21 +610,22 @@ def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, c
     for b in range(m):
         centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
                   0.5 * (lz[r + b] + hz[r + b]))
-        inside = face_projection(_point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
-                                 _point(x, r2, nb, b), _frame(frames, fr, b), margin, band,
-                                 kind, centre)[5]
+        height, w0, w1, w2, side, inside = face_projection(
+            _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
+            _point(x, r2, nb, b), _frame(frames, fr, b), margin, band, kind, centre)
+        spill[0][b], spill[1][b], spill[2][b], spill[3][b] = height, w0, w1, w2
+        spill[4][b], spill[5][b] = side, 1.0 if inside else 0.0
         within += 1 if inside else 0
     if within == 0:
         return 0
     touching = 0
     for b in range(m):
-        centre = (0.5 * (lx[r + b] + hx[r + b]), 0.5 * (ly[r + b] + hy[r + b]),
-                  0.5 * (lz[r + b] + hz[r + b]))
+        projection = (spill[0][b], spill[1][b], spill[2][b], spill[3][b], spill[4][b],
+                      spill[5][b] != 0.0)
         forces = contact_law(
-            _point(x, p, nb, b), _point(x, r0, nb, b), _point(x, r1, nb, b),
-            _point(x, r2, nb, b), _point(v, p, nb, b), _point(v, r0, nb, b),
-            _point(v, r1, nb, b), _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu,
-            eps2, margin, band, kind, centre)
+            _point(x, r0, nb, b), _point(x, r1, nb, b), _point(x, r2, nb, b),
+            _point(v, p, nb, b), _point(v, r0, nb, b), _point(v, r1, nb, b),
+            _point(v, r2, nb, b), _frame(frames, fr, b), kc, cc, mu, eps2, margin, projection)
         _spill(spill, b, forces)
         touching += 1 if forces[0] != 0.0 or forces[1] != 0.0 or forces[2] != 0.0 else 0
     return touching
