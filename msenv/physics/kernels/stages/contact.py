@@ -593,16 +593,17 @@ def _face_forces(x, v, frames, spill, boxes, p, r0, r1, r2, fr, nb, b0, m, kc, c
                  margin, band, kind, own):
     """contact_law's forces on the particle at row p and the triangle's corners, spilled, in
     every env; in how many envs they touch. own: the box row of the particle's component,
-    whose centre only a sheet's triangle uses; a face's loads it too, so that the law's code
-    is compiled once, not once for each kind (a few seconds of the first step).
+    whose centre only a sheet's triangle uses; a face's loads it too, so that
+    face_projection's code is compiled once, not once for each kind (a few seconds of the
+    first step).
 
     First face_projection in every env, kept in the spill arrays, then the law only if it
     finds the particle within the band in some env: a candidate passes its prism's box if
     it does in one env of the chunk, and then mostly touches in none (in Carrier's and
     Pusher's batches, most candidates passed so touch in no env, and the law's square root
     and division there cost more than the walk's tests). A pair outside in every env adds
-    nothing either way, so the forces are unchanged. (The projection kept, not computed
-    again in the law, is compiled once: twice cost a second of the first step.)"""
+    nothing either way, so the forces are unchanged. (The projection is kept rather than
+    computed again in the law, so that a scene's first step compiles its code once.)"""
     r = row(own, nb, b0)
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
