@@ -261,6 +261,7 @@ class Simulator:
         least = _CHUNK_MIN if alone and fits else _CHUNK_LARGE_MIN
         chunk = max(least, min(512, _CHUNK_FLOATS // (3 * n)) // 8 * 8)
         self._parallel = parallel = b >= _PARALLEL_MIN_BODIES
+        self._single = b == 1
         # Threaded, at least 8 chunks: numba's prange ran 2 chunks no faster than one thread,
         # and 8 smaller chunks beat 4 larger ones at B = 1024 (16 were no better).
         if parallel:
@@ -370,7 +371,8 @@ class Simulator:
                              f"(kernels/stages/strain_limit.py says why)")
         self._params = params
         chunk_function, threaded = kernels.SCHEMES[params.integrator]
-        advance = threaded if self._parallel else chunk_function
+        advance = (threaded if self._parallel else kernels.SINGLE[params.integrator]
+                   if self._single else chunk_function)
         if getattr(self, "_advance", None) is not advance:
             self._advance, self._entry = advance, None
         prm = self._prm
@@ -660,8 +662,10 @@ class Simulator:
         return array.transpose(1, 2, 0)
 
     def _calls(self, substeps: int) -> list[tuple]:
-        """The kernel's calls for a step: one over all chunks when threaded, else one per
-        chunk (mostly just one)."""
+        """The kernel's calls for a step: one over all chunks when threaded, one without
+        bounds for a batch of one body, else one per chunk (mostly just one)."""
+        if self._single:
+            return [(*self._kernel_args, substeps)]
         return ([(*self._kernel_args, substeps, self._chunks)] if self._parallel else
                 [(*self._kernel_args, substeps, b0, b1) for b0, b1 in self._bounds])
 

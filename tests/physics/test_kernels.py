@@ -54,7 +54,8 @@ def test_kernels_called_only_from_kernels_compile_no_wrappers_for_python():
 
     entries = {"set_actuation", "rest_lengths_now",
                *(f.py_func.__name__ for f, _ in kernels.SCHEMES.values()),
-               *(f.py_func.__name__ for _, f in kernels.SCHEMES.values())}
+               *(f.py_func.__name__ for _, f in kernels.SCHEMES.values()),
+               *(f.py_func.__name__ for f in kernels.SINGLE.values())}
     inner = [f for module in (integrators, health, base, bending, contact, dihedral, floor,
                               muscles, springs)
              for f in vars(module).values()

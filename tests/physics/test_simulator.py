@@ -149,6 +149,42 @@ def test_the_kernels_spring_and_fold_order_steps_bit_for_bit_as_the_bodys(integr
         assert np.array_equal(sims[0].x, sims[1].x) and np.array_equal(sims[0].v, sims[1].v)
 
 
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_a_body_alone_steps_bit_for_bit_as_in_a_batch(integrator):
+    """A batch of one body runs its integrator's kernels.SINGLE entry point, the chunk
+    function with constant bounds: a cloth with folds, a body of muscles and a rod with
+    hinges step exactly as the same bodies in a batch, which runs the chunk function."""
+    from msenv.physics import kernels
+
+    cloth = Body.cloth(0.5, 0.5, 4, 4, origin=(0.0, 0.05, 0.0),
+                       bending_stiffness=1e-3).with_pinned([0, 4])
+    actuated = np.ones((2, 1, 2), dtype=bool)
+    muscles = Body.from_voxels(actuated, cell_size=0.5, actuated=actuated)
+    rod = Body.rope(1.0, 6, origin=(0.0, 1.0, 0.0), radius=0.01, youngs_modulus=1e7,
+                    shear_modulus=1e6).with_pinned([0])
+    assert cloth.num_dihedrals and muscles.num_actuators and rod.num_hinges and rod.num_dihedrals
+    rng = np.random.default_rng(12)
+    for body, params in (
+            (cloth, PhysicsParams(mass=0.01, k_regular=500.0, k_face=100.0, dt=2e-4,
+                                  integrator=integrator, stiffness_damping=1e-3)),
+            (muscles, PhysicsParams(integrator=integrator, dt=1e-3)),
+            (rod, PhysicsParams(mass=0.01, dt=2e-4, integrator=integrator))):
+        start = body.positions + 0.02 * rng.standard_normal((3, body.num_particles, 3))
+        batch = Simulator(body, params, num_envs=3)
+        batch.x = start
+        alone = Simulator(body, params)
+        alone.x = start[1:2]
+        assert alone._advance is kernels.SINGLE[integrator]
+        for _ in range(10):
+            actions = np.sin(0.3 * batch.time[:, None] + np.arange(body.num_actuators))
+            for sim, action in ((batch, actions), (alone, actions[1:2])):
+                if body.num_actuators:
+                    sim.set_actuation(action)
+                sim.step(20)
+        assert np.isfinite(batch.x).all() and not batch.unstable.any()
+        assert np.array_equal(alone.x[0], batch.x[1]) and np.array_equal(alone.v[0], batch.v[1])
+
+
 def test_external_force_accelerates_the_centroid():
     params = PhysicsParams(gravity=0.0, drag=0.0, mass=0.5)
     sim = Simulator(Body.cube().translated((0.0, 5.0, 0.0)), params, num_envs=2)

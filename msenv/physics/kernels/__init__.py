@@ -77,12 +77,13 @@ def _lock_cache_saves() -> None:
 _drop_stale_caches()
 _lock_cache_saves()
 
-from msenv.physics.kernels.integrators import SCHEMES, _explicit_substep, forces  # noqa: E402
+from msenv.physics.kernels.integrators import (  # noqa: E402
+    SCHEMES, SINGLE, _explicit_substep, forces)
 from msenv.physics.kernels.layout import *  # noqa: E402,F401,F403
 from msenv.physics.kernels.layout import COMPILE_NOTICE, DistinctArrays, compile_notice  # noqa: E402
 from msenv.physics.kernels.queries import (  # noqa: E402
     _relative_rows, centroid, relative_state, relative_state_parallel)
 
-__all__ = ["SCHEMES", "forces", "relative_state", "relative_state_parallel", "centroid",
+__all__ = ["SCHEMES", "SINGLE", "forces", "relative_state", "relative_state_parallel", "centroid",
            "compile_notice", "COMPILE_NOTICE", "DistinctArrays", "_explicit_substep",
            "_relative_rows"]

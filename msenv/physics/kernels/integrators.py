@@ -530,6 +530,44 @@ def parallel_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
             chunks[c], chunks[c + 1])
 
 
+# A batch of one body (a single env, each env of Gymnasium's SyncVectorEnv) steps through
+# these: the chunk function called with its bounds as constants, which numba passes on as
+# literal types to every stage it calls, so that each per-body loop is one iteration long
+# at compile time. LLVM then emits straight-line code instead of a vector loop with its
+# trip-count checks around one element; the arithmetic, and so every result, is the same.
+@njit(**DISTINCT)
+def single_euler(state, bodies, topology, prm, buffers, substeps):
+    """chunk_euler of body 0 alone (a batch of one)."""
+    chunk_euler(state, bodies, topology, prm, buffers, substeps, 0, 1)
+
+
+@njit(**DISTINCT)
+def single_semi_implicit(state, bodies, topology, prm, buffers, substeps):
+    """chunk_semi_implicit of body 0 alone (a batch of one)."""
+    chunk_semi_implicit(state, bodies, topology, prm, buffers, substeps, 0, 1)
+
+
+@njit(**DISTINCT)
+def single_rk4(state, bodies, topology, prm, buffers, substeps):
+    """chunk_rk4 of body 0 alone (a batch of one)."""
+    chunk_rk4(state, bodies, topology, prm, buffers, substeps, 0, 1)
+
+
+@njit(**DISTINCT)
+def single_implicit(state, bodies, topology, prm, buffers, substeps):
+    """chunk_implicit of body 0 alone (a batch of one)."""
+    chunk_implicit(state, bodies, topology, prm, buffers, substeps, 0, 1)
+
+
+SINGLE = {
+    "euler": single_euler,
+    "semi-implicit": single_semi_implicit,
+    "rk4": single_rk4,
+    "implicit": single_implicit,
+}
+"""integrator name -> the entry point of a batch of one body"""
+
+
 SCHEMES = {
     "euler": (chunk_euler, parallel_euler),
     "semi-implicit": (chunk_semi_implicit, parallel_semi_implicit),
