@@ -708,9 +708,10 @@ class Simulator:
                     with kernels.compile_notice():  # the kernel, from the helper's cache
                         precompile.finish(helper)
             compiled_call(self._advance, *calls[0])
-            overloads = getattr(self._advance, "overloads", {})
-            self._entry = (next(iter(overloads.values())).entry_point if len(overloads) == 1
-                           else self._advance)
+            # This simulator's own overload: another kind of body may have compiled the same
+            # function for other types.
+            compiled = getattr(self._advance, "overloads", {}).get(self._kernel_signature())
+            self._entry = self._advance if compiled is None else compiled.entry_point
             calls = calls[1:]
         for args in calls:
             self._entry(*args)

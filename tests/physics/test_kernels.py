@@ -39,8 +39,8 @@ def test_hot_kernels_compile_with_the_distinct_arrays_pipeline():
     chunks = [chunk for chunk, _ in kernels.SCHEMES.values()]
     stages = [base.add_base, floor.add_floor, springs.spring_jacobians, floor.floor_jacobian,
               contact.add_contact]
-    for function in (*chunks, *stages, integrators._explicit_substep, kernels._relative_rows,
-                     kernels.centroid):
+    for function in (*chunks, *kernels.SINGLE.values(), *stages, integrators._explicit_substep,
+                     kernels._relative_rows, kernels.centroid):
         assert function._compiler.pipeline_class is _DistinctArrays
 
 

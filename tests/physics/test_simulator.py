@@ -153,7 +153,9 @@ def test_the_kernels_spring_and_fold_order_steps_bit_for_bit_as_the_bodys(integr
 def test_a_body_alone_steps_bit_for_bit_as_in_a_batch(integrator):
     """A batch of one body runs its integrator's kernels.SINGLE entry point, the chunk
     function with constant bounds: a cloth with folds, a body of muscles and a rod with
-    hinges step exactly as the same bodies in a batch, which runs the chunk function."""
+    hinges step exactly as the same bodies in a batch, which runs the chunk function.
+    (Scenes in contact and strain-limited cloths are compared so in test_collisions and
+    test_strain_limit, their single runs being batches of one.)"""
     from msenv.physics import kernels
 
     cloth = Body.cloth(0.5, 0.5, 4, 4, origin=(0.0, 0.05, 0.0),
@@ -183,6 +185,21 @@ def test_a_body_alone_steps_bit_for_bit_as_in_a_batch(integrator):
                 sim.step(20)
         assert np.isfinite(batch.x).all() and not batch.unstable.any()
         assert np.array_equal(alone.x[0], batch.x[1]) and np.array_equal(alone.v[0], batch.v[1])
+
+
+def test_each_simulator_calls_its_own_compiled_kernel_without_numbas_dispatch():
+    # Bodies of several kinds compile the same chunk function for several argument types:
+    # each simulator still calls its own overload's entry point, not the dispatcher (whose
+    # per-call type dispatch is a noticeable share of a small body's step).
+    cube = Body.cube().translated((0.0, 1.0, 0.0))
+    scene = Body.combine(Body.cube(), Body.cube().translated((0.0, 1.05, 0.0)))
+    sims = [Simulator(body, num_envs=b) for body in (cube, scene) for b in (1, 4)]
+    for sim in sims:
+        sim.step(2)
+    assert len(sims[1]._advance.overloads) >= 2  # the cube's and the scene's
+    for sim in sims:
+        assert sim._entry is not sim._advance
+        assert sim._entry is sim._advance.overloads[sim._kernel_signature()].entry_point
 
 
 def test_external_force_accelerates_the_centroid():
@@ -632,7 +649,8 @@ def test_a_scenes_helper_begun_at_its_building_compiles_its_share_of_the_first_s
     assert step.returncode == 0, step.stderr
     compiled = set(step.stdout.split())
     assert {"face_walk", "add_contact"} <= compiled  # this process's share
-    assert not {"edge_walk", "chunk_semi_implicit"} & compiled, compiled  # the helper's
+    # The helper's (a batch of one body compiles chunk_semi_implicit inside its SINGLE entry).
+    assert not {"edge_walk", "chunk_semi_implicit", "single_semi_implicit"} & compiled, compiled
 
 
 @pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")
@@ -663,8 +681,10 @@ def test_a_bodys_helper_compiles_its_kernel_while_this_process_goes_on(tmp_path)
         assert run.returncode == 0, run.stderr
     cold, warm = (run.stdout.split("\n") for run in runs)
     assert "begun 1 kernel" in cold and "helper 0" in cold, cold
-    assert "chunk_semi_implicit" not in cold, cold  # the helper's, loaded from its cache
-    assert "begun 0 None" in warm and "chunk_semi_implicit" not in warm, warm
+    for kernel in ("single_semi_implicit", "chunk_semi_implicit"):  # B = 1's entry, its callee
+        assert kernel not in cold, cold  # the helper's, loaded from its cache
+        assert kernel not in warm, warm
+    assert "begun 0 None" in warm, warm
 
 
 @pytest.mark.skipif(precompile._cores() < 2, reason="the helper runs only on two cores or more")

@@ -532,9 +532,11 @@ def parallel_implicit(state, bodies, topology, prm, buffers, substeps, chunks):
 
 # A batch of one body (a single env, each env of Gymnasium's SyncVectorEnv) steps through
 # these: the chunk function called with its bounds as constants, which numba passes on as
-# literal types to every stage it calls, so that each per-body loop is one iteration long
-# at compile time. LLVM then emits straight-line code instead of a vector loop with its
-# trip-count checks around one element; the arithmetic, and so every result, is the same.
+# literal types to every function it calls directly, so that each of their per-body loops is
+# one iteration long at compile time. LLVM then emits straight-line code instead of a vector
+# loop with its trip-count checks around one element; the arithmetic, and so every result,
+# is the same. The stages chosen through @overload (bending, dihedral, strain limit, contact)
+# are typed without the literals and keep their general loops.
 @njit(**DISTINCT)
 def single_euler(state, bodies, topology, prm, buffers, substeps):
     """chunk_euler of body 0 alone (a batch of one)."""
