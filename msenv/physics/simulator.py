@@ -371,8 +371,12 @@ class Simulator:
                              f"(kernels/stages/strain_limit.py says why)")
         self._params = params
         chunk_function, threaded = kernels.SCHEMES[params.integrator]
-        advance = (threaded if self._parallel else kernels.SINGLE[params.integrator]
-                   if self._single else chunk_function)
+        if self._parallel:
+            advance = threaded
+        elif self._single:
+            advance = kernels.SINGLE[params.integrator]
+        else:
+            advance = chunk_function
         if getattr(self, "_advance", None) is not advance:
             self._advance, self._entry = advance, None
         prm = self._prm

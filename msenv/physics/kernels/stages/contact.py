@@ -91,8 +91,9 @@ NORMAL_X, NORMAL_Y, NORMAL_Z, INVERSE_AREA = range(4)
 SPILL = 10
 """then 12 arrays of (P,): one candidate's forces on its four particles, before they are
 added (_face_forces keeps its face_projection in the first six until the law replaces it
-with the forces; nothing adds them before that). add_contact hands each helper only the group it uses (boxes, frames or spill): every
-array of a tuple argument is a dozen scalars at each call and in each callee's entry."""
+with the forces; nothing adds them before that). add_contact hands each helper only the
+group it uses (boxes, frames or spill): every array of a tuple argument is a dozen scalars
+at each call and in each callee's entry."""
 NUM_ARRAYS = SPILL + 12
 
 
