@@ -178,7 +178,7 @@ def test_the_contact_stage_calls_its_walks_compiled_on_their_own():
 
 
 def test_the_contact_stages_box_bounds_and_unions_are_stored_unmasked():
-    # Its boxes' running minima and maxima (_bounds, _box_union, in add_contact's module), as
+    # Its boxes' running minima and maxima (_bounds, _refit, in add_contact's module), as
     # the stepping kernels' maxima.
     copy, signature = _fresh_add_contact()
     asm = copy.inspect_asm(signature)

@@ -57,7 +57,7 @@ self-contact of one component (a cloth's too).
 from __future__ import annotations
 
 import numpy as np
-from numba import int64, njit, typeof, types, uint64
+from numba import njit, typeof, types, uint64
 from numba.extending import overload
 
 from msenv.physics.kernels.addresses import call_at
@@ -200,6 +200,29 @@ def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
 
 
 @njit(**INNER_DISTINCT)
+def _members_inside(boxes, box, members, first, count, nb, b0, m, x):
+    """Bit k (k < count <= LEAF) set if particle members[first + k] lies inside box `box` in
+    some env: a particle leaf's members against one box in one call, not one call each (as
+    _inside_boxes, whose test it is)."""
+    mask = 0
+    r = row(box, nb, b0)
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    for k in range(count):
+        px = row(3 * members[first + k], nb, b0)
+        py, pz = px + uint64(nb), px + uint64(2 * nb)
+        inside_count = 0
+        for b in range(m):
+            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
+                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
+                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
+            inside_count += 1 if inside else 0
+        if inside_count > 0:
+            mask |= 1 << k
+    return mask
+
+
+@njit(**INNER_DISTINCT)
 def _near_boxes(boxes, first, second, count, nb, b0, m, margin):
     """Bit i (i < count <= LEAF) set if the boxes `first` and second + i come within margin
     of each other in some env; with count 1, 0 means the two boxes are apart in every env."""
@@ -268,55 +291,48 @@ def _row_copy(dst, src, m):
 
 
 @njit(**INNER_DISTINCT)
-def _box_union(boxes, box, first, last, nb, b0, m, keep):
-    """Box `box` = the union of boxes first..last - 1, and of itself if `keep` (1, else 0: an
-    int64 argument, not a literal bool, of which numba would compile one copy for each).
-    A call of its own: inlined at _refit's three calls, its loops would compile three times.
-    Below 8 envs one scalar loop over the six arrays, whose set-up costs less than six
-    vector loops' (a single env's contact scenes step faster so)."""
-    r = row(box, nb, b0)
+def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
+    """The boxes of a component's tree nodes, children before parents: each the union of its
+    sources, a leaf's items (rows item_box + nodes[i, 0] .. item_box + nodes[i, 1] - 1) or an
+    inner node's two children (rows node_box + i + 1 and node_box + nodes[i + 1, 2]; the rows
+    between hold the first's subtree). The union is written once, here, for both kinds of
+    node: a call of its own per node passed the six box arrays (some forty scalars), more
+    than a single env's union costs. Below 8 envs one scalar loop over the six arrays, whose
+    set-up costs less than six vector loops' (a single env's contact scenes step faster so)."""
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
-    for k in range(first, last):
-        s = row(k, nb, b0)
-        if m < 8:
-            for b in range(m):
-                if k == first and keep == 0:
-                    lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
-                    hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
-                else:
-                    lx[r + b] = min(lx[r + b], lx[s + b])
-                    ly[r + b] = min(ly[r + b], ly[s + b])
-                    lz[r + b] = min(lz[r + b], lz[s + b])
-                    hx[r + b] = max(hx[r + b], hx[s + b])
-                    hy[r + b] = max(hy[r + b], hy[s + b])
-                    hz[r + b] = max(hz[r + b], hz[s + b])
-            continue
-        for axis in range(6):  # a box's six arrays (LOW_X..HIGH_Z), one loop each
-            a = boxes[axis]
-            if k == first and keep == 0:
-                _row_copy(a[r:r + m], a[s:s + m], m)
-            elif axis < 3:
-                _row_min(a[r:r + m], a[s:s + m], m)
-            else:
-                _row_max(a[r:r + m], a[s:s + m], m)
-
-
-@njit(**INNER)
-def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
-    """The boxes of a component's tree nodes, children before parents: a leaf's the union of
-    its items' boxes (rows item_box + i), an inner node's the union of its two children's."""
     for i in range(last_node - 1, first_node - 1, -1):
-        skip = nodes[i, 2]
-        if skip == i + 1:  # a leaf
-            _box_union(boxes, node_box + i, item_box + nodes[i, 0], item_box + nodes[i, 1],
-                       nb, b0, m, int64(0))
-        else:
-            # children i + 1 and nodes[i + 1, 2] (the rows between hold the first's subtree)
-            _box_union(boxes, node_box + i, node_box + i + 1, node_box + i + 2, nb, b0, m,
-                       int64(0))
-            _box_union(boxes, node_box + i, node_box + nodes[i + 1, 2],
-                       node_box + nodes[i + 1, 2] + 1, nb, b0, m, int64(1))
+        r = row(node_box + i, nb, b0)
+        leaf = nodes[i, 2] == i + 1
+        count = nodes[i, 1] - nodes[i, 0] if leaf else 2
+        for j in range(count):
+            if leaf:
+                s = row(item_box + nodes[i, 0] + j, nb, b0)
+            elif j == 0:
+                s = row(node_box + i + 1, nb, b0)
+            else:
+                s = row(node_box + nodes[i + 1, 2], nb, b0)
+            if m < 8:
+                for b in range(m):
+                    if j == 0:
+                        lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
+                        hx[r + b], hy[r + b], hz[r + b] = hx[s + b], hy[s + b], hz[s + b]
+                    else:
+                        lx[r + b] = min(lx[r + b], lx[s + b])
+                        ly[r + b] = min(ly[r + b], ly[s + b])
+                        lz[r + b] = min(lz[r + b], lz[s + b])
+                        hx[r + b] = max(hx[r + b], hx[s + b])
+                        hy[r + b] = max(hy[r + b], hy[s + b])
+                        hz[r + b] = max(hz[r + b], hz[s + b])
+                continue
+            for axis in range(6):  # a box's six arrays (LOW_X..HIGH_Z), one loop each
+                a = boxes[axis]
+                if j == 0:
+                    _row_copy(a[r:r + m], a[s:s + m], m)
+                elif axis < 3:
+                    _row_min(a[r:r + m], a[s:s + m], m)
+                else:
+                    _row_max(a[r:r + m], a[s:s + m], m)
 
 
 @njit(inline="always", **JIT)
@@ -679,11 +695,14 @@ def face_walk(state, topology, prm, nb, b0, b1, f, buffer, a, c):
                 continue
             if nodes[i, 2] == i + 1:  # a leaf
                 first, count = nodes[i, 0], nodes[i, 1] - nodes[i, 0]
-                for k in range(nodes[leaf, 0], nodes[leaf, 1]):
+                own = nodes[leaf, 0]
+                near = _members_inside(boxes, node_box + i, members, own, nodes[leaf, 1] - own,
+                                       nb, b0, m, x)
+                for k in range(own, nodes[leaf, 1]):
+                    if (near >> (k - own)) & 1 == 0:
+                        continue
                     px = row(3 * members[k], nb, b0)
                     py, pz = px + uint64(nb), px + uint64(2 * nb)
-                    if _inside_boxes(boxes, node_box + i, 1, px, py, pz, nb, b0, m, x) == 0:
-                        continue
                     inside = _inside_boxes(boxes, base + first, count, px, py, pz, nb, b0, m, x)
                     for t in range(first, first + count):
                         if (inside >> (t - first)) & 1 == 0:
