@@ -275,3 +275,36 @@ def test_bad_contact_parameters_and_shapes_are_rejected():
         Body.attached_cubes(3, layout="ring")
     with pytest.raises(ValueError, match="count must be an integer in"):
         Body.attached_cubes(0)
+
+
+@pytest.mark.parametrize("num_bodies, b0, m", [(1, 0, 1), (12, 5, 3), (12, 2, 9)])
+def test_the_broad_phases_boxes_are_the_exact_bounds_of_their_points(num_bodies, b0, m):
+    # A component's (or a particle leaf's) box and the edges' boxes, through a chunk's vector
+    # loops (m >= 8) and the env-by-env loops below 8 envs: numpy's minima and maxima of the
+    # same points, in the chunk's envs only. A box that misses a point lets a contact through
+    # (the scenes above may not show it: a cube's other corners span its box).
+    from numba import njit
+
+    from msenv.physics.kernels.stages import contact
+
+    @njit
+    def boxes_of(x, members, edges, nb, b0, m, boxes):
+        contact._bounds(x, members, 1, 6, nb, b0, m, boxes, 0)
+        contact._edge_boxes(x, edges, 0, edges.shape[0], boxes, 1, nb, b0, m)
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(10, 3, num_bodies))  # the kernels' (N, 3, B) storage
+    members = rng.permutation(10)  # members 1..5 bound box 0
+    edges = rng.integers(0, 10, (5, 2))  # boxes 1..5
+    rows = 1 + len(edges)
+    boxes = tuple(np.full(rows * num_bodies, np.nan) for _ in range(6))
+    boxes_of(x.reshape(-1), members, edges, num_bodies, b0, m, boxes)
+    stored = np.stack(boxes).reshape(6, rows, num_bodies)
+    chunk = slice(b0, b0 + m)
+    points = x[members[1:6]][..., chunk]  # (5, 3, m)
+    np.testing.assert_array_equal(stored[:3, 0, chunk], points.min(axis=0))
+    np.testing.assert_array_equal(stored[3:, 0, chunk], points.max(axis=0))
+    ends = x[edges][..., chunk]  # (E, 2, 3, m)
+    np.testing.assert_array_equal(stored[:3, 1:, chunk], ends.min(axis=1).transpose(1, 0, 2))
+    np.testing.assert_array_equal(stored[3:, 1:, chunk], ends.max(axis=1).transpose(1, 0, 2))
+    assert np.isnan(np.delete(stored, np.arange(b0, b0 + m), axis=2)).all()

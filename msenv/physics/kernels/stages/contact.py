@@ -163,8 +163,21 @@ def scene_trees(rest, triangles, triangle_start, edges, edge_start, members, mem
 
 @njit(**INNER_DISTINCT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
-    """Box `box` = (min, max) over particles members[first:last]."""
+    """Box `box` = (min, max) over particles members[first:last]. Below 8 envs env by env,
+    the running minimum and maximum in registers: a loop over the envs for each particle
+    costs a single env more in its set-up than in its one iteration."""
     r = row(box, nb, b0)
+    if m < 8:
+        for b in range(m):
+            for axis in range(3):
+                low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
+                lowest = highest = x[row(3 * members[first] + axis, nb, b0) + b]
+                for k in range(first + 1, last):
+                    value = x[row(3 * members[k] + axis, nb, b0) + b]
+                    lowest = min(lowest, value) + 0.0  # as below, in the same order
+                    highest = max(highest, value) + 0.0
+                low[r + b], high[r + b] = lowest, highest
+        return
     for axis in range(3):
         low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
         start = row(3 * members[first] + axis, nb, b0)
@@ -392,7 +405,17 @@ def _prism_boxes(x, triangles, first, last, boxes, base, frames, nb, b0, m, marg
 @njit(**INNER_DISTINCT)
 def _edge_boxes(x, edges, first, last, boxes, edge_box, nb, b0, m):
     """Box edge_box + e = the bounding box of edge e's two ends, for e in first..last (one
-    call for a component's edges, as _prism_boxes)."""
+    call for a component's edges, as _prism_boxes; below 8 envs env by env, as _bounds)."""
+    if m < 8:
+        for b in range(m):
+            for e in range(first, last):
+                r = row(edge_box + e, nb, b0)
+                for axis in range(3):
+                    p0 = x[row(3 * edges[e, 0] + axis, nb, b0) + b]
+                    p1 = x[row(3 * edges[e, 1] + axis, nb, b0) + b]
+                    boxes[LOW_X + axis][r + b] = min(p0, p1)
+                    boxes[HIGH_X + axis][r + b] = max(p0, p1)
+        return
     for axis in range(3):
         low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
         for e in range(first, last):
