@@ -121,6 +121,7 @@ def task_rows(quick: bool = False) -> list[dict]:
     interleaved."""
     import functools
 
+    import gymnasium as gym
     from gymnasium.vector import SyncVectorEnv
 
     # Quick: a smoke run of every row (the contact scenes step at a few thousand a second).
@@ -128,8 +129,12 @@ def task_rows(quick: bool = False) -> list[dict]:
     num_envs = QUICK_TASK_BATCH if quick else TASK_BATCH
     rows = []
     for env_id, target in TASK_TARGETS.items():
-        # About 20k env steps per repeat: a contact scene at B = 1024 steps a few thousand a second.
-        steps = 20 if quick else max(6, 20_000 // num_envs)
+        # A repeat of the native env spans an episode (its TimeLimit's steps; the batch's envs
+        # start together): a batch of contact scenes steps at about half its first steps'
+        # rate mid-episode, where its envs' bodies have moved apart (a chunk of envs evaluates
+        # every pair that any of its envs has near), so a shorter repeat would time the start.
+        steps = 20 if quick else max(gym.spec(env_id).max_episode_steps,
+                                     _steps_for(num_envs, quick))
         maker = functools.partial(make_single, env_id)
         with contextlib.ExitStack() as stack:
             runners = {"single": enter(stack, single_runner(300 if quick else 3000, env_id)),
