@@ -129,10 +129,12 @@ def task_rows(quick: bool = False) -> list[dict]:
     num_envs = QUICK_TASK_BATCH if quick else TASK_BATCH
     rows = []
     for env_id, target in TASK_TARGETS.items():
-        # A repeat of the native env spans an episode (its TimeLimit's steps; the batch's envs
-        # start together): a batch of contact scenes steps at about half its first steps'
+        # A repeat of the native env spans an episode (the spec's max_episode_steps; the
+        # batch's envs start together): Carrier's batch steps at about half its first steps'
         # rate mid-episode, where its envs' bodies have moved apart (a chunk of envs evaluates
         # every pair that any of its envs has near), so a shorter repeat would time the start.
+        # A single env's step costs about the same all through an episode, so SyncVectorEnv's
+        # shorter repeats time it fairly.
         steps = 20 if quick else max(gym.spec(env_id).max_episode_steps,
                                      _steps_for(num_envs, quick))
         maker = functools.partial(make_single, env_id)

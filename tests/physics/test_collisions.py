@@ -277,12 +277,12 @@ def test_bad_contact_parameters_and_shapes_are_rejected():
         Body.attached_cubes(0)
 
 
-@pytest.mark.parametrize("num_bodies, b0, m", [(1, 0, 1), (12, 5, 3), (12, 2, 9)])
-def test_the_broad_phases_boxes_are_the_exact_bounds_of_their_points(num_bodies, b0, m):
+def test_the_broad_phases_boxes_are_the_exact_bounds_of_their_points():
     # A component's (or a particle leaf's) box and the edges' boxes, through a chunk's vector
-    # loops (m >= 8) and the env-by-env loops below 8 envs: numpy's minima and maxima of the
-    # same points, in the chunk's envs only. A box that misses a point lets a contact through
-    # (the scenes above may not show it: a cube's other corners span its box).
+    # loops (12 envs) and env by env below 8 envs (chunks of 3): numpy's minima and maxima of
+    # the same points, and the two paths the same bit for bit, zeros' signs included (-0.0
+    # and 0.0 tie in a minimum). A box that misses a point lets a contact through, which the
+    # scenes above may not show: a cube's other corners span its box.
     from numba import njit
 
     from msenv.physics.kernels.stages import contact
@@ -293,18 +293,27 @@ def test_the_broad_phases_boxes_are_the_exact_bounds_of_their_points(num_bodies,
         contact._edge_boxes(x, edges, 0, edges.shape[0], boxes, 1, nb, b0, m)
 
     rng = np.random.default_rng(0)
-    x = rng.normal(size=(10, 3, num_bodies))  # the kernels' (N, 3, B) storage
+    x = rng.normal(size=(10, 3, 12))  # the kernels' (N, 3, B) storage
     members = rng.permutation(10)  # members 1..5 bound box 0
-    edges = rng.integers(0, 10, (5, 2))  # boxes 1..5
+    edges = np.array([[members[1], members[3]], [members[3], members[1]], [0, 9], [4, 7]])
+    x[members[1:6], 1] = np.abs(x[members[1:6], 1])
+    x[members[1], 1], x[members[3], 1] = np.where(np.arange(12) % 2, -0.0, 0.0), 0.0
+    x[members[3], 1, ::2] = -0.0  # a first and a later zero of either sign
     rows = 1 + len(edges)
-    boxes = tuple(np.full(rows * num_bodies, np.nan) for _ in range(6))
-    boxes_of(x.reshape(-1), members, edges, num_bodies, b0, m, boxes)
-    stored = np.stack(boxes).reshape(6, rows, num_bodies)
-    chunk = slice(b0, b0 + m)
-    points = x[members[1:6]][..., chunk]  # (5, 3, m)
-    np.testing.assert_array_equal(stored[:3, 0, chunk], points.min(axis=0))
-    np.testing.assert_array_equal(stored[3:, 0, chunk], points.max(axis=0))
-    ends = x[edges][..., chunk]  # (E, 2, 3, m)
-    np.testing.assert_array_equal(stored[:3, 1:, chunk], ends.min(axis=1).transpose(1, 0, 2))
-    np.testing.assert_array_equal(stored[3:, 1:, chunk], ends.max(axis=1).transpose(1, 0, 2))
-    assert np.isnan(np.delete(stored, np.arange(b0, b0 + m), axis=2)).all()
+
+    def stored(chunks):
+        boxes = tuple(np.full(rows * 12, np.nan) for _ in range(6))
+        for b0, b1 in chunks:  # m a uint64, as the kernels pass it
+            boxes_of(x.reshape(-1), members, edges, 12, b0, np.uint64(b1 - b0), boxes)
+        return np.stack(boxes).reshape(6, rows, 12)
+
+    vector, scalar = stored([(0, 12)]), stored([(0, 3), (3, 6), (6, 9), (9, 12)])
+    np.testing.assert_array_equal(vector.view(np.int64), scalar.view(np.int64))
+    points = x[members[1:6]]  # (5, 3, B)
+    np.testing.assert_array_equal(vector[:3, 0], points.min(axis=0))
+    np.testing.assert_array_equal(vector[3:, 0], points.max(axis=0))
+    ends = x[edges]  # (E, 2, 3, B)
+    np.testing.assert_array_equal(vector[:3, 1:], ends.min(axis=1).transpose(1, 0, 2))
+    np.testing.assert_array_equal(vector[3:, 1:], ends.max(axis=1).transpose(1, 0, 2))
+    only = stored([(3, 6)])  # one chunk writes its own envs only
+    assert np.isnan(np.delete(only, np.arange(3, 6), axis=2)).all()

@@ -174,7 +174,8 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
                 lowest = highest = x[row(3 * members[first] + axis, nb, b0) + b]
                 for k in range(first + 1, last):
                     value = x[row(3 * members[k] + axis, nb, b0) + b]
-                    lowest = min(lowest, value) + 0.0  # as below, in the same order
+                    # as the vector loop below, in its order (+ 0.0 stores a -0.0 as 0.0)
+                    lowest = min(lowest, value) + 0.0
                     highest = max(highest, value) + 0.0
                 low[r + b], high[r + b] = lowest, highest
         return
