@@ -133,8 +133,8 @@ def task_rows(quick: bool = False) -> list[dict]:
         # batch's envs start together): Carrier's batch steps at about half its first steps'
         # rate mid-episode, where its envs' bodies have moved apart (a chunk of envs evaluates
         # every pair that any of its envs has near), so a shorter repeat would time the start.
-        # A single env's step costs about the same all through an episode, so SyncVectorEnv's
-        # shorter repeats time it fairly.
+        # A single env's step costs no more later in an episode, so SyncVectorEnv's shorter
+        # repeats, from the episodes' start, do not flatter the ratio.
         steps = 20 if quick else max(gym.spec(env_id).max_episode_steps,
                                      _steps_for(num_envs, quick))
         maker = functools.partial(make_single, env_id)
