@@ -192,23 +192,29 @@ def _bounds(x, members, first, last, nb, b0, m, boxes, box):
                 high[r + b] = max(high[r + b], x[s + b]) + 0.0
 
 
+@njit(inline="always", **JIT)
+def _envs_inside(boxes, r, px, py, pz, m, x):
+    """In how many of the chunk's m envs the point (rows px, py, pz of x) lies inside the box
+    at row r."""
+    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
+    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
+    count = 0
+    for b in range(m):
+        inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
+                  & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
+                  & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
+        count += 1 if inside else 0
+    return count
+
+
 @njit(**INNER_DISTINCT)
 def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
     """Bit i (i < count <= LEAF) set if the point (rows px, py, pz of x) lies inside box
     first + i in some env. One call for a leaf's boxes, not one each: a call passes some
     seventy scalars (the six box arrays'), as many as a single env's whole test."""
     mask = 0
-    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for i in range(count):
-        r = row(first + i, nb, b0)
-        inside_count = 0
-        for b in range(m):
-            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
-                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
-                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
-            inside_count += 1 if inside else 0
-        if inside_count > 0:
+        if _envs_inside(boxes, row(first + i, nb, b0), px, py, pz, m, x) > 0:
             mask |= 1 << i
     return mask
 
@@ -216,22 +222,12 @@ def _inside_boxes(boxes, first, count, px, py, pz, nb, b0, m, x):
 @njit(**INNER_DISTINCT)
 def _members_inside(boxes, box, members, first, count, nb, b0, m, x):
     """Bit k (k < count <= LEAF) set if particle members[first + k] lies inside box `box` in
-    some env: a particle leaf's members against one box in one call, not one call each (as
-    _inside_boxes, whose test it is)."""
+    some env: a particle leaf's members against one box in one call, not one call each."""
     mask = 0
     r = row(box, nb, b0)
-    lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
-    hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for k in range(count):
         px = row(3 * members[first + k], nb, b0)
-        py, pz = px + uint64(nb), px + uint64(2 * nb)
-        inside_count = 0
-        for b in range(m):
-            inside = ((x[px + b] >= lx[r + b]) & (x[px + b] <= hx[r + b])
-                      & (x[py + b] >= ly[r + b]) & (x[py + b] <= hy[r + b])
-                      & (x[pz + b] >= lz[r + b]) & (x[pz + b] <= hz[r + b]))
-            inside_count += 1 if inside else 0
-        if inside_count > 0:
+        if _envs_inside(boxes, r, px, px + uint64(nb), px + uint64(2 * nb), m, x) > 0:
             mask |= 1 << k
     return mask
 
