@@ -100,6 +100,11 @@ NUM_ARRAYS = SPILL + 12
 LEAF = 8
 """most triangles (or edges) in a leaf of a component's bounding-box tree"""
 
+ENV_BY_ENV = 8
+"""below this many envs in a chunk, the box helpers (_bounds, _edge_boxes, _refit) loop env
+by env, their running minima and maxima in registers: a vector loop's set-up costs a single
+env more than its one iteration"""
+
 
 def buffer_rows(components: int, triangles: int, edges: int, nodes: int) -> list[int]:
     """Rows of each of the contact buffer's NUM_ARRAYS arrays (each row P long): boxes of the
@@ -163,11 +168,10 @@ def scene_trees(rest, triangles, triangle_start, edges, edge_start, members, mem
 
 @njit(**INNER_DISTINCT)
 def _bounds(x, members, first, last, nb, b0, m, boxes, box):
-    """Box `box` = (min, max) over particles members[first:last]. Below 8 envs env by env,
-    the running minimum and maximum in registers: a loop over the envs for each particle
-    costs a single env more in its set-up than in its one iteration."""
+    """Box `box` = (min, max) over particles members[first:last] (env by env below
+    ENV_BY_ENV envs)."""
     r = row(box, nb, b0)
-    if m < 8:
+    if m < ENV_BY_ENV:
         for b in range(m):
             for axis in range(3):
                 low, high = boxes[LOW_X + axis], boxes[HIGH_X + axis]
@@ -307,8 +311,8 @@ def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
     inner node's two children (rows node_box + i + 1 and node_box + nodes[i + 1, 2]; the rows
     between hold the first's subtree). The union is written once, here, for both kinds of
     node: a call of its own per node passed the six box arrays (some forty scalars), more
-    than a single env's union costs. Below 8 envs one scalar loop over the six arrays, whose
-    set-up costs less than six vector loops' (a single env's contact scenes step faster so)."""
+    than a single env's union costs. Below ENV_BY_ENV envs one loop over the six arrays, env
+    by env."""
     lx, ly, lz = boxes[LOW_X], boxes[LOW_Y], boxes[LOW_Z]
     hx, hy, hz = boxes[HIGH_X], boxes[HIGH_Y], boxes[HIGH_Z]
     for i in range(last_node - 1, first_node - 1, -1):
@@ -322,7 +326,7 @@ def _refit(nodes, first_node, last_node, node_box, item_box, boxes, nb, b0, m):
                 s = row(node_box + i + 1, nb, b0)
             else:
                 s = row(node_box + nodes[i + 1, 2], nb, b0)
-            if m < 8:
+            if m < ENV_BY_ENV:
                 for b in range(m):
                     if j == 0:
                         lx[r + b], ly[r + b], lz[r + b] = lx[s + b], ly[s + b], lz[s + b]
@@ -402,8 +406,8 @@ def _prism_boxes(x, triangles, first, last, boxes, base, frames, nb, b0, m, marg
 @njit(**INNER_DISTINCT)
 def _edge_boxes(x, edges, first, last, boxes, edge_box, nb, b0, m):
     """Box edge_box + e = the bounding box of edge e's two ends, for e in first..last (one
-    call for a component's edges, as _prism_boxes; below 8 envs env by env, as _bounds)."""
-    if m < 8:
+    call for a component's edges, as _prism_boxes; env by env below ENV_BY_ENV envs)."""
+    if m < ENV_BY_ENV:
         for b in range(m):
             for e in range(first, last):
                 r = row(edge_box + e, nb, b0)
